@@ -1,0 +1,191 @@
+"""Build the two FMUs with pythonfmu, then complete and normalise what pythonfmu writes.
+
+pythonfmu 0.7.0 writes no units, ranges, InitialUnknowns or dependencies, a random GUID and a time stamp.
+The build adds the missing ModelDescription parts from each slave's ``VARIABLES`` table, derives the GUID
+from the FMU's content, and writes the archive with sorted entries and fixed time stamps, so the same
+sources give byte-identical FMUs.
+
+Each FMU's ``resources`` holds its entry script (a module name unique to the FMU), ``private_import.py``
+and its own copy of the packages it needs; the entry script imports them privately, so two FMUs in one
+interpreter never share a module (see ``cosim/fmu_entry/private_import.py``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import io
+import shutil
+import sys
+import tempfile
+import uuid
+import zipfile
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from pythonfmu import FmuBuilder
+
+from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, artifacts_dir
+from .units import UNIT_EXPONENTS
+
+ENTRY_DIR = Path(__file__).resolve().parent / "fmu_entry"
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
+
+
+@dataclass(frozen=True)
+class FmuRecipe:
+    """What goes into one FMU."""
+
+    file_name: str
+    entry_script: str
+    packages: tuple[str, ...]
+    slave_class: str
+    requirements: tuple[str, ...]
+    variable_step_size: bool
+
+    def slave(self) -> type:
+        """The slave class (from the installed sources) whose ``VARIABLES`` describe the FMU."""
+        module, _, name = self.slave_class.rpartition(".")
+        return getattr(importlib.import_module(module), name)
+
+
+PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave",
+                  (), variable_step_size=True)
+CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
+                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",), variable_step_size=False)
+RECIPES = (PLANT, CONTROLLER)
+
+
+def build_all(dest: Path | None = None) -> list[Path]:
+    """Build both FMUs into ``dest`` (default: the artifacts folder); return their paths."""
+    dest = artifacts_dir() if dest is None else Path(dest)
+    return [build_fmu(recipe, dest) for recipe in RECIPES]
+
+
+def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
+    """Build one FMU into the folder ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="tras_fmu_stage_") as stage_dir:
+        stage = Path(stage_dir)
+        script, project_files = _stage(recipe, stage)
+        raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
+        files = _read_zip(raw)
+    variables = recipe.slave().VARIABLES
+    files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
+    target = dest / recipe.file_name
+    target.write_bytes(_content_addressed(files))
+    return target
+
+
+def _stage(recipe: FmuRecipe, stage: Path) -> tuple[Path, list[Path]]:
+    """Lay out the FMU's resources as they will be in the FMU: entry script, loader, packages."""
+    script = stage / recipe.entry_script
+    shutil.copyfile(ENTRY_DIR / recipe.entry_script, script)
+    project_files = [stage / "private_import.py", stage / "requirements.txt"]
+    shutil.copyfile(ENTRY_DIR / "private_import.py", project_files[0])
+    requirements = "".join(f"{line}\n" for line in recipe.requirements)
+    project_files[1].write_text("# Python packages this FMU needs beside the standard library\n" + requirements)
+    for package in recipe.packages:
+        source = Path(importlib.import_module(package).__file__).parent
+        target = stage / package
+        shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        project_files.append(target)
+    return script, project_files
+
+
+def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: FmuRecipe) -> Path:
+    """Run pythonfmu's builder and undo what it leaves in this interpreter (sys.path, sys.modules)."""
+    saved_path = list(sys.path)
+    module = script.stem
+    try:
+        return FmuBuilder.build_FMU(
+            script, dest=out, project_files=project_files,
+            canHandleVariableCommunicationStepSize=recipe.variable_step_size,
+            canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+        )
+    finally:
+        sys.path[:] = saved_path
+        sys.modules.pop(module, None)
+
+
+def _read_zip(path: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(path) as archive:
+        return {info.filename: archive.read(info) for info in archive.infolist() if not info.is_dir()}
+
+
+def _format_number(value: float | int) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def complete_model_description(xml: bytes, variables: Iterable) -> bytes:
+    """Add units, ranges, InitialUnknowns and dependencies from ``variables``; drop the time stamp."""
+    specs = {v.name: v for v in variables}
+    root = ET.fromstring(xml)
+    root.attrib.pop("generationDateAndTime", None)
+    root.set("guid", GUID_PLACEHOLDER)
+    root.set("generationTool", root.get("generationTool", "PythonFMU") + " with tras-cosim")
+    cosim = root.find("CoSimulation")
+    cosim.set("canInterpolateInputs", "false")
+    cosim.set("maxOutputDerivativeOrder", "0")
+
+    scalars = root.find("ModelVariables").findall("ScalarVariable")
+    index = {sv.get("name"): i + 1 for i, sv in enumerate(scalars)}
+    if set(index) != set(specs):
+        raise ValueError(f"pythonfmu wrote other variables than declared: {sorted(set(index) ^ set(specs))}")
+    used_units = set()
+    for sv in scalars:
+        spec = specs[sv.get("name")]
+        typed = sv[0]
+        if spec.unit is not None:
+            typed.set("unit", spec.unit)
+            used_units.add(spec.unit)
+        for attr in ("min", "max"):
+            if getattr(spec, attr) is not None:
+                typed.set(attr, _format_number(getattr(spec, attr)))
+        if "start" in typed.attrib and spec.type_name == "Real":
+            typed.set("start", _format_number(float(spec.start)))
+
+    units = ET.Element("UnitDefinitions")
+    for name in sorted(used_units):
+        unit = ET.SubElement(units, "Unit", name=name)
+        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNIT_EXPONENTS[name].items()})
+    root.insert(list(root).index(cosim) + 1, units)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    outputs = ET.SubElement(structure, "Outputs")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for sv in scalars:
+        spec = specs[sv.get("name")]
+        if spec.causality != "output":
+            continue
+        deps = " ".join(str(i) for i in sorted(index[name] for name in spec.dependencies))
+        ET.SubElement(outputs, "Unknown", index=str(index[spec.name]), dependencies=deps)
+        init_deps = " ".join(str(i) for i in sorted(index[name] for name in spec.initial_dependencies))
+        ET.SubElement(initial, "Unknown", index=str(index[spec.name]), dependencies=init_deps)
+
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _content_addressed(files: dict[str, bytes]) -> bytes:
+    """The FMU archive with a GUID derived from its content and fixed, sorted zip entries."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + files[name] + b"\0")
+    guid = str(uuid.UUID(bytes=digest.digest()[:16], version=5))
+    files = dict(files)
+    files["modelDescription.xml"] = files["modelDescription.xml"].replace(
+        f'guid="{GUID_PLACEHOLDER}"'.encode(), f'guid="{{{guid}}}"'.encode(), 1)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name in sorted(files):
+            info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            archive.writestr(info, files[name])
+    return buffer.getvalue()

@@ -1,0 +1,199 @@
+"""A pythonfmu slave declared from a table of variables, with FMI error handling and full state.
+
+Both FMUs derive from :class:`DeclaredSlave`. Each declares its variables once, in ``VARIABLES``; the
+slave registers them with pythonfmu, and the build (:mod:`cosim.fmu_build`) writes the same table's units,
+ranges, descriptions and dependencies into ``modelDescription.xml``.
+
+Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which is too strong for bad
+input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
+
+- a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
+  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message;
+- a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
+  log message naming the variable and the value;
+- any other failure inside a step is logged with its reason and also returns fmi2Discard.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+
+@dataclass(frozen=True)
+class Var:
+    """One FMI scalar variable.
+
+    ``initial_dependencies`` lists the inputs and parameters an output is computed from during
+    initialisation (ModelStructure/InitialUnknowns); ``dependencies`` lists the inputs an output depends
+    on directly at a communication point (ModelStructure/Outputs), empty for outputs computed in doStep.
+    """
+
+    name: str
+    causality: str
+    variability: str
+    start: float | int | bool
+    description: str
+    unit: str | None = None
+    min: float | None = None
+    max: float | None = None
+    dependencies: tuple[str, ...] = ()
+    initial_dependencies: tuple[str, ...] = ()
+
+    @property
+    def type_name(self) -> str:
+        """FMI type: Real, Integer or Boolean, from the start value's Python type."""
+        if isinstance(self.start, bool):
+            return "Boolean"
+        return "Integer" if isinstance(self.start, int) else "Real"
+
+    @property
+    def initial(self) -> str | None:
+        """FMI 'initial' attribute: exact for parameters, calculated for outputs, none for inputs."""
+        return {"parameter": "exact", "output": "calculated"}.get(self.causality)
+
+
+def param(name: str, start: float | int | bool, description: str, unit: str | None = None,
+          min: float | None = None, max: float | None = None, variability: str = "fixed") -> Var:
+    """A parameter, fixed after initialisation unless ``variability='tunable'``."""
+    return Var(name, "parameter", variability, start, description, unit, min, max)
+
+
+def input_var(name: str, start: float, description: str, unit: str | None,
+              min: float | None = None, max: float | None = None) -> Var:
+    """A continuous Real input."""
+    return Var(name, "input", "continuous", start, description, unit, min, max)
+
+
+def output(name: str, description: str, unit: str | None, initial_dependencies: tuple[str, ...],
+           variability: str = "continuous") -> Var:
+    """An output computed in doStep, so with no direct dependency on the inputs."""
+    return Var(name, "output", variability, 0.0, description, unit, None, None, (), initial_dependencies)
+
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output}
+_VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
+                "discrete": Fmi2Variability.discrete, "continuous": Fmi2Variability.continuous}
+_INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
+
+
+class SlaveFailure(Exception):
+    """A problem that the slave reports with fmi2Discard and a logged reason, not with fmi2Fatal."""
+
+
+class DeclaredSlave(Fmi2Slave):
+    """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
+
+    A subclass implements :meth:`configure` (parameters to a new core, or a list of problems),
+    :meth:`step` (one communication step), :meth:`publish` (core values to the output attributes) and
+    :meth:`core_snapshot` / :meth:`core_restore`.
+    """
+
+    VARIABLES: ClassVar[tuple[Var, ...]] = ()
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.initialized = False
+        self.failure: str | None = None
+        for var in self.VARIABLES:
+            setattr(self, var.name, var.start)
+            self.register_variable(
+                _TYPES[var.type_name](
+                    var.name,
+                    causality=_CAUSALITY[var.causality],
+                    variability=_VARIABILITY[var.variability],
+                    initial=_INITIAL[var.initial],
+                    description=var.description,
+                    setter=self._setter(var),
+                ),
+                nested=False,
+            )
+        self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
+
+    def _setter(self, var: Var):
+        def set_value(value: Any) -> None:
+            if var.variability == "fixed" and self.initialized:
+                self.log(f"{var.name} is a fixed parameter: setting it to {value!r} after initialisation "
+                         "is ignored", Fmi2Status.warning)
+                return
+            setattr(self, var.name, value)
+        return set_value
+
+    # --- hooks for subclasses -------------------------------------------------------------------------
+    def configure(self) -> list[str]:
+        """Build the core from the parameter attributes; return the problems found (empty when valid)."""
+        raise NotImplementedError
+
+    def step(self, current_time: float, step_size: float) -> None:
+        """Advance the core over one communication step; raise :class:`SlaveFailure` to discard it."""
+        raise NotImplementedError
+
+    def publish(self) -> None:
+        """Copy the core's outputs to the output attributes."""
+        raise NotImplementedError
+
+    def core_snapshot(self) -> dict[str, Any]:
+        """The core's full state, JSON-safe."""
+        raise NotImplementedError
+
+    def core_restore(self, state: dict[str, Any]) -> None:
+        """Inverse of :meth:`core_snapshot`."""
+        raise NotImplementedError
+
+    # --- FMI entry points -----------------------------------------------------------------------------
+    def exit_initialization_mode(self) -> None:
+        try:
+            problems = self.configure()
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            problems = [f"initialisation failed: {type(error).__name__}: {error}"]
+        if problems:
+            self.failure = "invalid parameters: " + "; ".join(problems)
+            self.log(self.failure, Fmi2Status.error)
+        else:
+            self.publish()
+        self.initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            if self.failure is not None:
+                raise SlaveFailure(self.failure)
+            if not self.initialized:
+                raise SlaveFailure("doStep called before exitInitializationMode")
+            if not (math.isfinite(step_size) and step_size > 0.0):
+                raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
+            for name in self.input_names:
+                value = getattr(self, name)
+                if not math.isfinite(value):
+                    raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
+            self.step(current_time, step_size)
+            self.publish()
+            return True
+        except SlaveFailure as failure:
+            self.log(str(failure), Fmi2Status.error)
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.log(f"doStep at t = {current_time:.6g} s failed: {type(error).__name__}: {error}",
+                     Fmi2Status.error)
+        return False
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                                 "initialized": self.initialized, "failure": self.failure}
+        if self.initialized and self.failure is None:
+            state["core"] = self.core_snapshot()
+        return state
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        for name, value in state["variables"].items():
+            setattr(self, name, value)
+        self.initialized, self.failure = state["initialized"], state["failure"]
+        if "core" in state:
+            if self.configure():
+                self.failure = "restored state has invalid parameters"
+            else:
+                self.core_restore(state["core"])

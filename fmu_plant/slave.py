@@ -1,0 +1,123 @@
+"""FMI 2.0 co-simulation adapter of the TRAS plant (:class:`fmu_plant.plant.PlantCore`)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from pythonfmu import DefaultExperiment
+
+from .fmi_slave import DeclaredSlave, Var, input_var, output, param
+from .parameters import DEFAULTS, TrasParameters
+from .plant import PlantConfig, PlantCore
+
+_P = DEFAULTS.plant
+_C = PlantConfig()
+
+PHYSICAL_PARAMETERS: tuple[Var, ...] = (
+    param("m_m", _P.m_m, "Point mass at the main rotor", "kg", min=0.0),
+    param("m_t", _P.m_t, "Point mass at the tail rotor", "kg", min=0.0),
+    param("m_cw", _P.m_cw, "Mass of each of the two counterweights", "kg", min=0.0),
+    param("l_m", _P.l_m, "Distance of the main rotor from the pivot", "m", min=0.0),
+    param("l_t", _P.l_t, "Distance of the tail rotor from the pivot", "m", min=0.0),
+    param("l_cw", _P.l_cw, "Length of the counterweight levers", "m", min=0.0),
+    param("J_x", _P.J_x, "Beam inertia about its body-fixed x-axis", "kg.m2", min=0.0),
+    param("J_z", _P.J_z, "Beam inertia about its body-fixed z-axis", "kg.m2", min=0.0),
+    param("c_phi", _P.c_phi, "Azimuth viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
+    param("c_psi", _P.c_psi, "Pitch viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
+    param("k_phi", _P.k_phi, "Cable restoring stiffness on the azimuth (paper Table 1)", "N.m/rad", min=0.0),
+    param("k_psi", _P.k_psi, "Pitch spring stiffness; 0, as no physical spring exists (ERRATA 2)",
+          "N.m/rad", min=0.0),
+    param("g", _P.g, "Gravitational acceleration", "m/s2", min=0.0),
+)
+"""The paper's physical parameters; the controller declares the same names as its nominal model."""
+
+_STATE_DEPENDENCIES = ("phi_0", "dphi_0", "psi_0", "dpsi_0")
+
+
+class PlantSlave(DeclaredSlave):
+    """The twin rotor aerodynamic system: PWM in, encoder angles out (eqs. 8-14, ERRATA applied)."""
+
+    VARIABLES = PHYSICAL_PARAMETERS + (
+        param("thrust_scale_main", 1.0, "Factor on the main rotor's vendor thrust characteristic", "1",
+              min=0.0),
+        param("thrust_scale_tail", 1.0, "Factor on the tail rotor's vendor thrust characteristic", "1",
+              min=0.0),
+        param("tau_main", 0.0, "Main rotor first-order lag time constant; 0 is static thrust", "s", min=0.0),
+        param("tau_tail", 0.0, "Tail rotor first-order lag time constant; 0 is static thrust", "s", min=0.0),
+        param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
+              min=0),
+        param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0),
+        param("noise_std_psi", 0.0, "Standard deviation of the Gaussian pitch encoder noise", "rad", min=0.0),
+        param("noise_seed", 0, "Seed of the encoder noise generator"),
+        param("phi_0", 0.0, "Initial azimuth", "rad"),
+        param("dphi_0", 0.0, "Initial azimuth rate", "rad/s"),
+        param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
+        param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
+        param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step", "s",
+              min=0.0),
+        input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
+        input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
+        input_var("tau_dist_phi", 0.0, "Disturbance torque on the azimuth axis", "N.m"),
+        input_var("tau_dist_psi", 0.0, "Disturbance torque on the pitch axis", "N.m"),
+        output("phi_m", "Azimuth encoder reading (noise, then quantisation)", "rad",
+               _STATE_DEPENDENCIES + ("encoder_counts", "noise_std_phi", "noise_seed")),
+        output("psi_m", "Pitch encoder reading (noise, then quantisation)", "rad",
+               _STATE_DEPENDENCIES + ("encoder_counts", "noise_std_psi", "noise_seed")),
+        output("phi", "True azimuth", "rad", ("phi_0",)),
+        output("dphi", "True azimuth rate", "rad/s", ("dphi_0",)),
+        output("psi", "True pitch", "rad", ("psi_0",)),
+        output("dpsi", "True pitch rate", "rad/s", ("dpsi_0",)),
+        output("F_phi", "Tail rotor thrust at the end of the step", "N", ("u_tail", "thrust_scale_tail")),
+        output("F_psi", "Main rotor thrust at the end of the step", "N", ("u_main", "thrust_scale_main")),
+    )
+    OUTPUTS = ("phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi")
+
+    description = "INTECO twin rotor aerodynamic system (Butt and Aschemann, eqs. 8-14)"
+    author = "tras-cosim"
+    license = "BSD-3-Clause"
+    version = "0.1.0"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.001)
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.core: PlantCore | None = None
+
+    def config(self) -> PlantConfig:
+        """The plant configuration from the present parameter values."""
+        parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
+        fields = {f.name for f in dataclasses.fields(PlantConfig)} - {"parameters", "rotors"}
+        values = {name: getattr(self, name) for name in fields}
+        values["encoder_counts"] = int(values["encoder_counts"])
+        values["noise_seed"] = int(values["noise_seed"])
+        return PlantConfig(parameters=parameters, **{k: v if isinstance(v, int) else float(v)
+                                                     for k, v in values.items()})
+
+    def configure(self) -> list[str]:
+        config = self.config()
+        problems = config.problems()
+        if not problems:
+            self.core = PlantCore(config)
+            self._push_inputs()
+            self.core.reset_thrust_to_inputs()
+        return problems
+
+    def _push_inputs(self) -> None:
+        core = self.core
+        core.u_main, core.u_tail = self.u_main, self.u_tail
+        core.tau_dist_phi, core.tau_dist_psi = self.tau_dist_phi, self.tau_dist_psi
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self._push_inputs()
+        self.core.advance(step_size)
+
+    def publish(self) -> None:
+        core = self.core
+        for name in self.OUTPUTS:
+            setattr(self, name, getattr(core, name))
+
+    def core_snapshot(self) -> dict[str, Any]:
+        return self.core.snapshot()
+
+    def core_restore(self, state: dict[str, Any]) -> None:
+        self.core.restore(state)
