@@ -58,6 +58,8 @@ class TrasParameters:
         for name in ("m_cw", "l_cw", "J_x", "J_z", "c_phi", "c_psi", "k_phi", "k_psi"):
             if getattr(self, name) < 0.0:
                 found.append(f"{name} = {getattr(self, name)!r}: must not be negative")
+        if self.J_z + 2.0 * self.m_cw * self.l_cw**2 <= 0.0:
+            found.append("J_z + 2 m_cw l_cw^2 must be positive: J_phi vanishes at psi = pi/2")
         return found
 
 

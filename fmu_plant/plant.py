@@ -50,8 +50,6 @@ class PlantConfig:
             found.append(f"max_substep = {self.max_substep!r}: must be positive")
         if self.encoder_counts < 0:
             found.append(f"encoder_counts = {self.encoder_counts!r}: must be 0 (ideal) or positive")
-        if self.parameters.J_z + 2.0 * self.parameters.m_cw * self.parameters.l_cw**2 <= 0.0:
-            found.append("J_z + 2 m_cw l_cw^2 must be positive: J_phi vanishes at psi = pi/2")
         return found
 
 
