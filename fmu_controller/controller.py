@@ -1,0 +1,205 @@
+"""The TRAS controller without FMI: EKF, integral sliding mode control, inverse thrust map, references.
+
+One call of :meth:`ControllerCore.sample` is one sample at time t (s), in the order of issue 3:
+
+1. the EKF corrects its estimate with the encoder angles;
+2. the control law computes the thrusts from the corrected estimate, disturbances included;
+3. the controller's inverse thrust map turns them into PWM, saturated to [-1, 1];
+4. the EKF predicts the next sample with the thrust actually applied (the map's force at that PWM).
+
+Before ``t_on`` the PWM is zero, the EKF already runs (predicting with the map's thrust at u = 0), the
+sliding variables and commanded thrusts are zero and the reference outputs are the measured pose (also
+when references are given to :meth:`ControllerCore.sample`). At the first
+sample at or after ``t_on`` the integrals start from zero and the references start from the measured pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from fmu_plant.parameters import DEFAULTS, ReferenceRanges, TrasParameters
+from fmu_plant.thrust import VENDOR_TABLES
+from fmu_plant.tras_model import TrasModel
+
+from .ekf import ExtendedKalmanFilter
+from .ismc import IntegralSlidingMode
+from .reference import Move, ReferenceGenerator, move_problems
+from .thrust_map import ControllerThrustMaps
+
+Q_NAMES = ("q_phi", "q_dphi", "q_psi", "q_dpsi", "q_z_phi", "q_z_psi")
+R_NAMES = ("r_phi", "r_psi")
+P0_NAMES = ("p0_phi", "p0_dphi", "p0_psi", "p0_dpsi", "p0_z_phi", "p0_z_psi")
+
+MAX_MOVES = 6
+"""Moves per axis that the FMU declares parameters for."""
+
+PAPER_PHI_MOVES = (Move(12.0, 1.0, 5.0), Move(31.0, -1.0, 7.0), Move(48.0, 0.0, 5.0))
+"""Azimuth moves of the paper scenario: to +1 rad with the pitch at 0.2, to -1 rad with it at 0.4, home."""
+PAPER_PSI_MOVES = (Move(6.0, 0.2, 4.0), Move(20.0, 0.4, 4.0), Move(42.0, 0.0, 4.0))
+"""Pitch moves of the paper scenario: from rest (-0.49 rad) up to 0.2 rad, then 0.4 rad, then level."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything that configures the controller; SI units, angles in rad, PWM normalised.
+
+    Field names are the FMU parameter names. The defaults are those of the paper scenario, chosen in
+    ``docs/controller-design.md``.
+    """
+
+    parameters: TrasParameters = DEFAULTS.plant
+    T_s: float = DEFAULTS.sample_time
+    t_on: float = 5.0
+    alpha_phi1: float = 6.0
+    alpha_phi0: float = 9.0
+    alpha_psi1: float = 6.0
+    alpha_psi0: float = 9.0
+    eta_phi: float = 1.0
+    eta_psi: float = 1.0
+    epsilon_phi: float = 0.1
+    epsilon_psi: float = 0.1
+    cos_psi_min: float = 0.25
+    thrust_map_points: int = 21
+    q_phi: float = 1e-10
+    q_dphi: float = 1e-7
+    q_psi: float = 1e-10
+    q_dpsi: float = 1e-7
+    q_z_phi: float = 2e-8
+    q_z_psi: float = 2e-8
+    r_phi: float = 1e-6
+    r_psi: float = 1e-6
+    p0_phi: float = 1e-6
+    p0_dphi: float = 1e-4
+    p0_psi: float = 1e-6
+    p0_dpsi: float = 1e-4
+    p0_z_phi: float = 1e-4
+    p0_z_psi: float = 1e-4
+    phi_moves: tuple[Move, ...] = PAPER_PHI_MOVES
+    psi_moves: tuple[Move, ...] = PAPER_PSI_MOVES
+    ranges: ReferenceRanges = DEFAULTS.ranges
+
+    POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
+                "cos_psi_min") + R_NAMES + P0_NAMES
+    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
+
+    @property
+    def q(self) -> tuple[float, ...]:
+        """Diagonal of the EKF's process noise covariance Q, in the squared units of x_e."""
+        return tuple(getattr(self, name) for name in Q_NAMES)
+
+    @property
+    def r(self) -> tuple[float, ...]:
+        """Diagonal of the measurement noise covariance R (rad2)."""
+        return tuple(getattr(self, name) for name in R_NAMES)
+
+    @property
+    def p0(self) -> tuple[float, ...]:
+        """Diagonal of the initial error covariance P_0, in the squared units of x_e."""
+        return tuple(getattr(self, name) for name in P0_NAMES)
+
+    @classmethod
+    def scalar_names(cls) -> tuple[str, ...]:
+        """The fields that are one number each (all but parameters, moves and ranges)."""
+        return tuple(f.name for f in fields(cls) if f.type in ("float", "int"))
+
+    def problems(self) -> list[str]:
+        """Invalid settings, each as 'name = value: reason' with the FMU parameter names."""
+        found = self.parameters.problems()
+        for name in self.POSITIVE + self.NON_NEGATIVE:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                found.append(f"{name} = {value!r}: must be finite")
+            elif name in self.POSITIVE and value <= 0.0:
+                found.append(f"{name} = {value!r}: must be positive")
+            elif value < 0.0:
+                found.append(f"{name} = {value!r}: must not be negative")
+        if self.cos_psi_min > 1.0:
+            found.append(f"cos_psi_min = {self.cos_psi_min!r}: must not exceed 1")
+        if self.thrust_map_points < 2:
+            found.append(f"thrust_map_points = {self.thrust_map_points!r}: the map needs at least 2 points")
+        ranges = self.ranges
+        found += move_problems("phi", self.phi_moves, self.t_on, ranges.phi_min, ranges.phi_max)
+        found += move_problems("psi", self.psi_moves, self.t_on, ranges.psi_min, ranges.psi_max)
+        return found
+
+
+class ControllerCore:
+    """State and sampling of one controller; see the module docstring for the order within a sample.
+
+    After construction and after each :meth:`sample` the attributes in :attr:`OUTPUTS` hold the outputs:
+    PWM u_main, u_tail (1), thrusts F_phi_cmd, F_psi_cmd demanded by the control law (N), the corrected
+    estimates (rad, rad/s, N.m), the sliding variables s_phi, s_psi (rad/s) and the references (rad).
+    """
+
+    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "phi_hat", "dphi_hat", "psi_hat", "dpsi_hat",
+               "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
+
+    def __init__(self, config: ControllerConfig, phi_m0: float, psi_m0: float) -> None:
+        self.config = config
+        model = TrasModel(config.parameters)
+        self.maps = ControllerThrustMaps(VENDOR_TABLES, config.thrust_map_points)
+        self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
+                                        (phi_m0, 0.0, psi_m0, 0.0, 0.0, 0.0))
+        self.law = IntegralSlidingMode(
+            model, config.T_s, config.alpha_phi1, config.alpha_phi0, config.alpha_psi1, config.alpha_psi0,
+            config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min)
+        self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
+        self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
+        self.active = False
+        self.u_main = self.u_tail = self.F_phi_cmd = self.F_psi_cmd = self.s_phi = self.s_psi = 0.0
+        self.phi_ref, self.psi_ref = phi_m0, psi_m0
+        self._publish_estimate()
+
+    def _publish_estimate(self) -> None:
+        (self.phi_hat, self.dphi_hat, self.psi_hat, self.dpsi_hat,
+         self.z_phi_hat, self.z_psi_hat) = self.ekf.x
+
+    def sample(self, t: float, phi_m: float, psi_m: float,
+               reference: tuple[float, ...] | None = None) -> None:
+        """One sample at time ``t`` (s) with the encoder angles (rad).
+
+        ``reference`` = (phi_d, dphi_d, ddphi_d, psi_d, dpsi_d, ddpsi_d) replaces the internal generator.
+        """
+        x = self.ekf.correct(phi_m, psi_m)
+        self._publish_estimate()
+        if t >= self.activation_time:
+            law = self.law
+            if not self.active:
+                self.active = True
+                self.reference.start(phi_m, psi_m)
+                law.reset()
+            ref = self.reference.evaluate(t) if reference is None else reference
+            F_phi, F_psi = law.forces(x, ref)
+            self.u_tail, applied_phi, saturated_phi = self.maps.tail.command(F_phi)
+            self.u_main, applied_psi, saturated_psi = self.maps.main.command(F_psi)
+            law.integrate(saturated_phi, saturated_psi)
+            self.F_phi_cmd, self.F_psi_cmd, self.s_phi, self.s_psi = F_phi, F_psi, law.s_phi, law.s_psi
+            self.phi_ref, self.psi_ref = ref[0], ref[3]
+        else:
+            applied_phi, applied_psi = self.maps.tail.force_at_zero, self.maps.main.force_at_zero
+            self.phi_ref, self.psi_ref = phi_m, psi_m
+        self.ekf.predict(applied_phi, applied_psi)
+
+    def drain_warnings(self) -> list[str]:
+        """Messages for the log since the last call (e.g. the one-time pi/2 warning)."""
+        messages, self.law.warnings = self.law.warnings, []
+        return messages
+
+    def snapshot(self) -> dict[str, Any]:
+        """Everything that determines the future, JSON-safe: estimate, P, integrals, reference start."""
+        return {"ekf": self.ekf.snapshot(), "law": self.law.snapshot(),
+                "reference": self.reference.snapshot(), "active": self.active,
+                "warnings": list(self.law.warnings),
+                "outputs": {name: getattr(self, name) for name in self.OUTPUTS}}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Inverse of :meth:`snapshot`."""
+        self.ekf.restore(state["ekf"])
+        self.law.restore(state["law"])
+        self.reference.restore(state["reference"])
+        self.active = bool(state["active"])
+        self.law.warnings = list(state["warnings"])
+        for name, value in state["outputs"].items():
+            setattr(self, name, float(value))

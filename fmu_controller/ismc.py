@@ -1,0 +1,110 @@
+"""Multi-variable integral sliding mode control, eqs. (17)-(28) with ERRATA 4 and 5.
+
+Per axis i in (phi, psi), with e = x - x_d (eq. 17) and the integral I = int_{t_on}^t e dt:
+
+    s_i  = e' + alpha_i1 e + alpha_i0 I                             (19)
+    nu_i = x_d'' - alpha_i1 e' - alpha_i0 e                         (25)
+    v_i  = nu_i - eta_i tanh(s_i / epsilon_i)                       (ERRATA 5, boundary layer)
+
+The thrusts make the model's acceleration equal v_i. The model is affine in the thrusts,
+ddphi = a_phi + l_t cos(psi) F_phi / J_phi(psi) and ddpsi = a_psi + l_m F_psi / J_psi, where a_phi, a_psi
+are the accelerations of :meth:`fmu_plant.tras_model.TrasModel.accelerations` at zero thrust with the
+estimated disturbances, so
+
+    F_phi = J_phi(psi) (v_phi - a_phi) / (l_t cos psi),   F_psi = J_psi (v_psi - a_psi) / l_m,
+
+which is eqs. (23)-(24) as corrected by ERRATA 4 plus the switching part of ERRATA 5. Near psi = +-pi/2
+(ERRATA 8) cos psi is bounded away from zero by ``cos_psi_min``, so the azimuth thrust stays finite; the
+first time that bound acts, a warning is queued. The integrals start at activation (:meth:`reset`) and
+hold while that axis's PWM is saturated (anti-windup).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from fmu_plant.tras_model import TrasModel
+
+
+class IntegralSlidingMode:
+    """The control law: estimated extended state and reference in, thrusts F_phi, F_psi (N) out.
+
+    After :meth:`forces`, ``s_phi``, ``s_psi`` (rad/s) hold the sliding variables and ``e_phi``,
+    ``e_psi`` (rad) the tracking errors; ``integral_phi``, ``integral_psi`` (rad.s) are the integral
+    states; ``warnings`` collects messages for the log.
+    """
+
+    __slots__ = ("model", "sample_time", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0",
+                 "eta_phi", "eta_psi", "epsilon_phi", "epsilon_psi", "cos_psi_min",
+                 "integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi", "guard_warned",
+                 "warnings")
+
+    def __init__(self, model: TrasModel, sample_time: float, alpha_phi1: float, alpha_phi0: float,
+                 alpha_psi1: float, alpha_psi0: float, eta_phi: float, eta_psi: float,
+                 epsilon_phi: float, epsilon_psi: float, cos_psi_min: float) -> None:
+        self.model = model
+        self.sample_time = sample_time
+        self.alpha_phi1, self.alpha_phi0 = alpha_phi1, alpha_phi0
+        self.alpha_psi1, self.alpha_psi0 = alpha_psi1, alpha_psi0
+        self.eta_phi, self.eta_psi = eta_phi, eta_psi
+        self.epsilon_phi, self.epsilon_psi = epsilon_phi, epsilon_psi
+        self.cos_psi_min = cos_psi_min
+        self.guard_warned = False
+        self.warnings: list[str] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the integrals and sliding variables (at activation)."""
+        self.integral_phi = self.integral_psi = 0.0
+        self.s_phi = self.s_psi = self.e_phi = self.e_psi = 0.0
+
+    def forces(self, x: Sequence[float], ref: Sequence[float]) -> tuple[float, float]:
+        """Thrusts (F_phi, F_psi) in N for the estimate x = [phi, dphi, psi, dpsi, z_phi, z_psi] and the
+        reference ref = [phi_d, dphi_d, ddphi_d, psi_d, dpsi_d, ddpsi_d] (rad, rad/s, rad/s2)."""
+        phi, dphi, psi, dpsi, z_phi, z_psi = x
+        phi_d, dphi_d, ddphi_d, psi_d, dpsi_d, ddpsi_d = ref
+        e_phi, de_phi = phi - phi_d, dphi - dphi_d
+        e_psi, de_psi = psi - psi_d, dpsi - dpsi_d
+        self.e_phi, self.e_psi = e_phi, e_psi
+        self.s_phi = s_phi = de_phi + self.alpha_phi1 * e_phi + self.alpha_phi0 * self.integral_phi
+        self.s_psi = s_psi = de_psi + self.alpha_psi1 * e_psi + self.alpha_psi0 * self.integral_psi
+        v_phi = (ddphi_d - self.alpha_phi1 * de_phi - self.alpha_phi0 * e_phi
+                 - self.eta_phi * math.tanh(s_phi / self.epsilon_phi))
+        v_psi = (ddpsi_d - self.alpha_psi1 * de_psi - self.alpha_psi0 * e_psi
+                 - self.eta_psi * math.tanh(s_psi / self.epsilon_psi))
+        model = self.model
+        a_phi, a_psi = model.accelerations(phi, dphi, psi, dpsi, 0.0, 0.0, z_phi, z_psi)
+        cos_psi = math.cos(psi)
+        if abs(cos_psi) < self.cos_psi_min:
+            cos_psi = math.copysign(self.cos_psi_min, cos_psi)
+            if not self.guard_warned:
+                self.guard_warned = True
+                self.warnings.append(
+                    f"pitch estimate psi_hat = {psi:.4g} rad is near +-pi/2, where the tail rotor loses its "
+                    f"azimuth authority l_t cos(psi): cos(psi) is bounded by cos_psi_min = {self.cos_psi_min}"
+                    " in the control law (reported once)")
+        F_phi = model.J_phi(psi) * (v_phi - a_phi) / (model.l_t * cos_psi)
+        F_psi = model.J_psi * (v_psi - a_psi) / model.l_m
+        return F_phi, F_psi
+
+    def integrate(self, saturated_phi: bool, saturated_psi: bool) -> None:
+        """Advance the integrals by one sample with the last errors, except on a saturated axis."""
+        if not saturated_phi:
+            self.integral_phi += self.sample_time * self.e_phi
+        if not saturated_psi:
+            self.integral_psi += self.sample_time * self.e_psi
+
+    STATE_FIELDS = ("integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi")
+
+    def snapshot(self) -> dict[str, float | bool]:
+        """Integrals, last sliding variables and errors, and whether the pi/2 warning was given."""
+        state: dict[str, float | bool] = {name: getattr(self, name) for name in self.STATE_FIELDS}
+        state["guard_warned"] = self.guard_warned
+        return state
+
+    def restore(self, state: dict[str, float | bool]) -> None:
+        """Inverse of :meth:`snapshot`."""
+        for name in self.STATE_FIELDS:
+            setattr(self, name, float(state[name]))
+        self.guard_warned = bool(state["guard_warned"])
