@@ -1,0 +1,188 @@
+"""FMI 2.0 co-simulation adapter of the TRAS controller (:class:`fmu_controller.controller.ControllerCore`).
+
+Sampling: a communication step of T_s runs one sample at the step's start time with the measurement
+inputs set before the call; a step of n T_s (integer n) runs n samples at t, t + T_s, ... with those held
+inputs; any other step size is discarded with a message naming T_s. The EKF starts at
+exitInitializationMode from the inputs phi_m, psi_m present then.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from pythonfmu import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, output, param
+from fmu_plant.parameters import TrasParameters
+from fmu_plant.slave import PHYSICAL_PARAMETERS
+
+from .controller import MAX_MOVES, ControllerConfig, ControllerCore
+from .reference import FIELDS, Move
+
+_C = ControllerConfig()
+STEP_TOLERANCE = 1e-9
+"""Relative tolerance on a communication step being an integer multiple of T_s."""
+
+REFERENCE_INPUTS = ("phi_ref_in", "dphi_ref_in", "ddphi_ref_in", "psi_ref_in", "dpsi_ref_in", "ddpsi_ref_in")
+"""The optional reference inputs, in the order ControllerCore.sample takes them."""
+
+_AXIS_NAMES = {"phi": "azimuth", "psi": "pitch"}
+_STATE_TEXT = (("phi", "azimuth", "rad2"), ("dphi", "azimuth rate", "(rad/s)2"), ("psi", "pitch", "rad2"),
+               ("dpsi", "pitch rate", "(rad/s)2"), ("z_phi", "azimuth disturbance torque", "(N.m)2"),
+               ("z_psi", "pitch disturbance torque", "(N.m)2"))
+"""Extended state components: name, description, squared unit of their covariances."""
+
+
+def _covariance_parameters() -> tuple[Var, ...]:
+    q = tuple(param(f"q_{name}", getattr(_C, f"q_{name}"), f"EKF process noise Q, diagonal entry of the "
+                    f"{text} per sample (eq. 33)", unit, min=0.0) for name, text, unit in _STATE_TEXT)
+    p0 = tuple(param(f"p0_{name}", getattr(_C, f"p0_{name}"), f"EKF initial error covariance P_0, diagonal "
+                     f"entry of the {text}", unit, min=0.0) for name, text, unit in _STATE_TEXT)
+    r = tuple(param(f"r_{axis}", getattr(_C, f"r_{axis}"), f"EKF measurement noise R of the {text} encoder "
+                    "(eq. 34)", "rad2", min=0.0) for axis, text in _AXIS_NAMES.items())
+    return q + r + p0
+
+
+def _move_parameters() -> tuple[Var, ...]:
+    found = []
+    for axis, moves in (("phi", _C.phi_moves), ("psi", _C.psi_moves)):
+        padded = moves + (Move(0.0, 0.0, 0.0),) * (MAX_MOVES - len(moves))
+        for i, move in enumerate(padded, start=1):
+            what = f"{_AXIS_NAMES[axis]} reference move {i}"
+            found += [param(f"{axis}_move{i}_start", move.start, f"Start time of the {what}", "s"),
+                      param(f"{axis}_move{i}_target", move.target, f"Target angle of the {what}", "rad"),
+                      param(f"{axis}_move{i}_duration", move.duration,
+                            f"Duration of the {what}; 0 leaves the move unused", "s", min=0.0)]
+    return tuple(found)
+
+
+def _gain_parameters() -> tuple[Var, ...]:
+    found = []
+    for axis, text in _AXIS_NAMES.items():
+        found += [
+            param(f"alpha_{axis}1", getattr(_C, f"alpha_{axis}1"),
+                  f"Hurwitz coefficient alpha_{axis}1 of the {text} sliding surface (eq. 19)", "1/s",
+                  min=0.0),
+            param(f"alpha_{axis}0", getattr(_C, f"alpha_{axis}0"),
+                  f"Hurwitz coefficient alpha_{axis}0 (integral term) of the {text} sliding surface (eq. 19)",
+                  "1/s2", min=0.0),
+            param(f"eta_{axis}", getattr(_C, f"eta_{axis}"),
+                  f"Switching height eta_{axis} of the {text} axis (eq. 27, ERRATA 5)", "rad/s2", min=0.0),
+            param(f"epsilon_{axis}", getattr(_C, f"epsilon_{axis}"),
+                  f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis})", "rad/s", min=0.0),
+        ]
+    return tuple(found)
+
+
+_NOMINAL = tuple(dataclasses.replace(v, description=f"Nominal model: {v.description}")
+                 for v in PHYSICAL_PARAMETERS)
+_AT_INIT_PHI = ("phi_m",)
+_AT_INIT_PSI = ("psi_m",)
+
+
+class ControllerSlave(DeclaredSlave):
+    """Integral sliding mode control with a discrete EKF (Butt and Aschemann, eqs. 17-39, ERRATA applied)."""
+
+    VARIABLES = _NOMINAL + (
+        param("T_s", _C.T_s, "Sample time T_s; a communication step must be an integer multiple of it", "s",
+              min=0.0),
+        param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
+              min=0.0),
+    ) + _gain_parameters() + (
+        param("cos_psi_min", _C.cos_psi_min,
+              "Lower bound on |cos psi| in the azimuth gain l_t cos psi near psi = +-pi/2 (ERRATA 8)", "1",
+              min=0.0, max=1.0),
+        param("thrust_map_points", _C.thrust_map_points,
+              "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2),
+    ) + _covariance_parameters() + (
+        param("use_reference_inputs", False,
+              "Track the reference inputs *_ref_in instead of the internal reference moves"),
+    ) + _move_parameters() + (
+        input_var("phi_m", 0.0, "Azimuth encoder reading", "rad"),
+        input_var("psi_m", 0.0, "Pitch encoder reading", "rad"),
+        input_var("phi_ref_in", 0.0, "External azimuth reference (with use_reference_inputs)", "rad"),
+        input_var("dphi_ref_in", 0.0, "External azimuth reference rate (with use_reference_inputs)", "rad/s"),
+        input_var("ddphi_ref_in", 0.0, "External azimuth reference acceleration (with use_reference_inputs)",
+                  "rad/s2"),
+        input_var("psi_ref_in", 0.0, "External pitch reference (with use_reference_inputs)", "rad"),
+        input_var("dpsi_ref_in", 0.0, "External pitch reference rate (with use_reference_inputs)", "rad/s"),
+        input_var("ddpsi_ref_in", 0.0, "External pitch reference acceleration (with use_reference_inputs)",
+                  "rad/s2"),
+        output("u_main", "Main rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
+        output("u_tail", "Tail rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
+        output("F_phi_cmd", "Tail rotor thrust demanded by the control law (before saturation)", "N", (),
+               "discrete"),
+        output("F_psi_cmd", "Main rotor thrust demanded by the control law (before saturation)", "N", (),
+               "discrete"),
+        output("phi_hat", "EKF estimate of the azimuth", "rad", _AT_INIT_PHI, "discrete"),
+        output("dphi_hat", "EKF estimate of the azimuth rate", "rad/s", (), "discrete"),
+        output("psi_hat", "EKF estimate of the pitch", "rad", _AT_INIT_PSI, "discrete"),
+        output("dpsi_hat", "EKF estimate of the pitch rate", "rad/s", (), "discrete"),
+        output("z_phi_hat", "EKF estimate of the lumped azimuth disturbance torque", "N.m", (), "discrete"),
+        output("z_psi_hat", "EKF estimate of the lumped pitch disturbance torque", "N.m", (), "discrete"),
+        output("s_phi", "Azimuth sliding variable (eq. 19); 0 before activation", "rad/s", (), "discrete"),
+        output("s_psi", "Pitch sliding variable (eq. 19); 0 before activation", "rad/s", (), "discrete"),
+        output("phi_ref", "Azimuth reference in use; the measured azimuth before activation", "rad",
+               _AT_INIT_PHI, "discrete"),
+        output("psi_ref", "Pitch reference in use; the measured pitch before activation", "rad", _AT_INIT_PSI,
+               "discrete"),
+    )
+
+    description = "ISMC + EKF controller of the TRAS (Butt and Aschemann, eqs. 17-39)"
+    author = "tras-cosim"
+    license = "BSD-3-Clause"
+    version = "0.1.0"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_C.T_s)
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.core: ControllerCore | None = None
+
+    def config(self) -> ControllerConfig:
+        """The controller configuration from the present parameter values."""
+        parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
+        scalars = {name: float(getattr(self, name)) for name in ControllerConfig.scalar_names()}
+        scalars["thrust_map_points"] = int(self.thrust_map_points)
+        moves = {f"{axis}_moves": tuple(
+            Move(*(float(getattr(self, f"{axis}_move{i}_{field}")) for field in FIELDS))
+            for i in range(1, MAX_MOVES + 1)) for axis in _AXIS_NAMES}
+        return ControllerConfig(parameters=parameters, **scalars, **moves)
+
+    def configure(self) -> list[str]:
+        config = self.config()
+        problems = config.problems()
+        problems += [f"input {name} = {getattr(self, name)!r} at exitInitializationMode: must be finite"
+                     for name in ("phi_m", "psi_m") if not math.isfinite(getattr(self, name))]
+        if not problems:
+            self.core = ControllerCore(config, self.phi_m, self.psi_m)
+        return problems
+
+    def step(self, current_time: float, step_size: float) -> None:
+        core = self.core
+        T_s = core.config.T_s
+        n = round(step_size / T_s)
+        if n < 1 or abs(step_size - n * T_s) > STEP_TOLERANCE * step_size:
+            raise SlaveFailure(f"communicationStepSize = {step_size!r} s is not an integer multiple of the "
+                               f"sample time T_s = {T_s!r} s")
+        reference = None
+        if self.use_reference_inputs:
+            reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)
+        phi_m, psi_m = self.phi_m, self.psi_m
+        for i in range(n):
+            core.sample(current_time + i * T_s, phi_m, psi_m, reference)
+        for message in core.drain_warnings():
+            self.log(message, Fmi2Status.warning)
+
+    def publish(self) -> None:
+        core = self.core
+        for name in ControllerCore.OUTPUTS:
+            setattr(self, name, getattr(core, name))
+
+    def core_snapshot(self) -> dict[str, Any]:
+        return self.core.snapshot()
+
+    def core_restore(self, state: dict[str, Any]) -> None:
+        self.core.restore(state)
