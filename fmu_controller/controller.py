@@ -35,9 +35,10 @@ P0_NAMES = ("p0_phi", "p0_dphi", "p0_psi", "p0_dpsi", "p0_z_phi", "p0_z_psi")
 MAX_MOVES = 6
 """Moves per axis that the FMU declares parameters for."""
 
-PAPER_PHI_MOVES = (Move(12.0, 1.0, 5.0), Move(31.0, -1.0, 7.0), Move(48.0, 0.0, 5.0))
-"""Azimuth moves of the paper scenario: to +1 rad with the pitch at 0.2, to -1 rad with it at 0.4, home."""
-PAPER_PSI_MOVES = (Move(6.0, 0.2, 4.0), Move(20.0, 0.4, 4.0), Move(42.0, 0.0, 4.0))
+PAPER_PHI_MOVES = (Move(12.0, 1.0, 5.0), Move(31.0, -1.0, 7.0), Move(42.0, 0.0, 5.0))
+"""Azimuth moves of the paper scenario, all with the pitch up: to +1 rad at 0.2 rad pitch, to -1 rad and
+back home at 0.4 rad pitch."""
+PAPER_PSI_MOVES = (Move(6.0, 0.2, 4.0), Move(20.0, 0.4, 4.0), Move(50.0, 0.0, 4.0))
 """Pitch moves of the paper scenario: from rest (-0.49 rad) up to 0.2 rad, then 0.4 rad, then level."""
 
 
@@ -52,10 +53,10 @@ class ControllerConfig:
     parameters: TrasParameters = DEFAULTS.plant
     T_s: float = DEFAULTS.sample_time
     t_on: float = 5.0
-    alpha_phi1: float = 6.0
-    alpha_phi0: float = 9.0
-    alpha_psi1: float = 6.0
-    alpha_psi0: float = 9.0
+    alpha_phi1: float = 8.0
+    alpha_phi0: float = 16.0
+    alpha_psi1: float = 8.0
+    alpha_psi0: float = 16.0
     eta_phi: float = 1.0
     eta_psi: float = 1.0
     epsilon_phi: float = 0.1
