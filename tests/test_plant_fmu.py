@@ -1,0 +1,184 @@
+"""TrasPlant.fmu through fmpy: validation, an independent reference integration, state, reset, bad input."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+from scipy.integrate import solve_ivp
+
+from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
+from fmu_plant.parameters import PARAMETERS_FILE
+
+OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi"]
+
+
+@pytest.fixture
+def plant(plant_fmu: Path):
+    instance = FmuInstance(plant_fmu, "plant")
+    yield instance
+    instance.close()
+
+
+def start(instance: FmuInstance, values: dict | None = None) -> None:
+    instance.initialize(0.0, None, values or {})
+    instance.exit_initialization()
+
+
+def test_validates_clean(plant_fmu: Path) -> None:
+    assert validate_fmu(str(plant_fmu)) == []
+
+
+def test_model_description_declares_what_the_issue_asks(plant: FmuInstance) -> None:
+    md = plant.model_description
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    experiment = md.defaultExperiment
+    assert tuple(map(float, (experiment.startTime, experiment.stopTime, experiment.stepSize))) == (0.0, 60.0, 1e-3)
+    for v in md.modelVariables:
+        assert v.variability is not None and v.description
+        if v.type == "Real":
+            assert v.unit, v.name
+    assert {u.variable.name: u.dependencies for u in md.outputs} == {name: [] for name in OUTPUTS}
+    phi_m = next(u for u in md.initialUnknowns if u.variable.name == "phi_m")
+    assert "phi_0" in {d.name for d in phi_m.dependencies}
+    assert float(plant.variable("psi_0").start) == pytest.approx(-0.4910859, abs=1e-7)
+    assert int(plant.variable("encoder_counts").start) == 4096
+
+
+def _reference_plant(u_main, u_tail, step, t_end):
+    """The paper's eqs. (8)-(14), written out again, integrated with DOP853 interval by interval."""
+    with open(PARAMETERS_FILE, "rb") as stream:
+        import tomllib
+        p = tomllib.load(stream)["plant"]
+    table = np.genfromtxt(PARAMETERS_FILE.with_name("thrust_characteristics.csv"), delimiter=",",
+                          comments="#", skip_header=4)
+    A = p["m_m"] * p["l_m"] ** 2 + p["m_t"] * p["l_t"] ** 2
+    C = 2 * p["m_cw"] * p["l_cw"] ** 2
+    J_psi = A + C + p["J_x"]
+
+    def rhs(t, x, F_phi, F_psi):
+        phi, dphi, psi, dpsi = x
+        J_phi = A * math.cos(psi) ** 2 + C * math.sin(psi) ** 2 + p["J_z"]
+        tau_phi = F_phi * p["l_t"] * math.cos(psi)
+        tau_psi = F_psi * p["l_m"]
+        ddphi = (tau_phi + (A - C) * dphi * dpsi * math.sin(2 * psi) - p["k_phi"] * phi
+                 - p["c_phi"] * dphi) / J_phi
+        ddpsi = (tau_psi - (A - C) * dphi**2 / 2 * math.sin(2 * psi) - p["c_psi"] * dpsi
+                 - p["g"] * ((p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]) * math.cos(psi)
+                             + 2 * p["m_cw"] * p["l_cw"] * math.sin(psi))) / J_psi
+        return [dphi, ddphi, dpsi, ddpsi]
+
+    x = [0.0, 0.0, math.atan2(-(p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]), 2 * p["m_cw"] * p["l_cw"]), 0.0]
+    out = [x]
+    for k in range(round(t_end / step)):
+        t = k * step
+        F_psi = float(np.interp(min(max(u_main(t), -1), 1), table[:, 0], table[:, 1]))
+        F_phi = float(np.interp(min(max(u_tail(t), -1), 1), table[:, 0], table[:, 2]))
+        sol = solve_ivp(rhs, (t, t + step), x, method="DOP853", rtol=1e-10, atol=1e-12, args=(F_phi, F_psi))
+        x = list(sol.y[:, -1])
+        out.append(x)
+    return np.array(out)
+
+
+def test_open_loop_matches_an_independent_dop853_integration(plant: FmuInstance) -> None:
+    def u_main(t):
+        return 0.35 + 0.25 * math.sin(2 * math.pi * 0.4 * t)
+
+    def u_tail(t):
+        return 0.3 * math.sin(2 * math.pi * 0.25 * t + 0.5)
+
+    step, t_end = 1e-3, 20.0
+    reference = _reference_plant(u_main, u_tail, step, t_end)
+    start(plant, {"encoder_counts": 0})
+    port = plant.real_port(["phi", "psi"])
+    worst = 0.0
+    for k in range(round(t_end / step)):
+        t = k * step
+        plant.set({"u_main": u_main(t), "u_tail": u_tail(t)})
+        assert plant.do_step(t, step) == FMI2_OK
+        port.read()
+        worst = max(worst, abs(port.values[0] - reference[k + 1, 0]), abs(port.values[1] - reference[k + 1, 2]))
+    assert worst <= 1e-8
+    assert np.ptp(reference[:, 0]) > 0.5 and np.ptp(reference[:, 2]) > 0.5  # a real excitation
+
+
+def test_simulates_in_fmpy_simulate_fmu_at_one_millisecond(plant_fmu: Path) -> None:
+    result = simulate_fmu(str(plant_fmu), stop_time=2.0, step_size=1e-3, output_interval=1e-3,
+                          start_values={"psi_0": 0.0, "encoder_counts": 0})
+    assert len(result) == 2001
+    assert np.all(np.diff(result["time"]) == pytest.approx(1e-3))
+    assert result["psi"][-1] < -0.3  # without thrust the beam falls back towards its rest angle
+
+
+def _trajectory(plant: FmuInstance, t0: float, t1: float) -> list[tuple[float, ...]]:
+    port = plant.real_port(OUTPUTS)
+    rows = []
+    for k in range(round((t1 - t0) / 1e-3)):
+        t = t0 + k * 1e-3
+        plant.set({"u_main": 0.4 + 0.2 * math.sin(t), "u_tail": 0.2 * math.cos(0.7 * t)})
+        assert plant.do_step(t, 1e-3) == FMI2_OK
+        port.read()
+        rows.append(tuple(port.values))
+    return rows
+
+
+def test_state_restore_and_serialization_repeat_bit_identically(plant: FmuInstance) -> None:
+    start(plant, {"noise_std_phi": 1e-3, "noise_std_psi": 2e-3, "noise_seed": 42, "tau_main": 0.3})
+    _trajectory(plant, 0.0, 10.0)
+    fmu = plant.fmu
+    state = fmu.getFMUstate()
+    serialized = fmu.serializeFMUstate(state)
+    first = _trajectory(plant, 10.0, 20.0)
+    fmu.setFMUstate(state)
+    again = _trajectory(plant, 10.0, 20.0)
+    fmu.setFMUstate(fmu.deSerializeFMUstate(serialized))
+    from_bytes = _trajectory(plant, 10.0, 20.0)
+    assert first == again == from_bytes
+    assert len({row[0] - row[2] for row in first}) > 100  # the noise really is in the saved state
+    fmu.freeFMUstate(state)
+
+
+def test_reset_brings_back_the_initial_behaviour(plant: FmuInstance) -> None:
+    start(plant, {"noise_std_phi": 1e-3, "noise_seed": 3})
+    first = _trajectory(plant, 0.0, 2.0)
+    plant.reset()
+    start(plant, {"noise_std_phi": 1e-3, "noise_seed": 3})
+    assert _trajectory(plant, 0.0, 2.0) == first
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_non_finite_input_is_discarded_with_a_named_reason(plant: FmuInstance, value: float) -> None:
+    start(plant)
+    plant.set({"u_main": value})
+    assert plant.do_step(0.0, 1e-3) == FMI2_DISCARD
+    assert f"u_main = {value!r}" in plant.last_problem()
+
+
+@pytest.mark.parametrize("step", [0.0, -1e-3, float("nan")])
+def test_bad_step_size_is_discarded_with_a_named_reason(plant: FmuInstance, step: float) -> None:
+    start(plant)
+    assert plant.do_step(0.0, step) == FMI2_DISCARD
+    assert f"communicationStepSize = {step!r}" in plant.last_problem()
+
+
+@pytest.mark.parametrize(("name", "value"), [("m_m", -0.31), ("J_x", -1.0), ("max_substep", 0.0)])
+def test_impossible_parameter_is_reported_at_initialisation(plant: FmuInstance, name: str, value: float) -> None:
+    plant.initialize(0.0, None, {name: value})
+    assert plant.fmu.fmi2ExitInitializationMode(plant.component) == FMI2_OK  # pythonfmu: no fmi2Error here
+    assert f"{name} = {value!r}" in plant.last_problem()
+    assert plant.do_step(0.0, 1e-3) == FMI2_DISCARD
+    assert f"{name} = {value!r}" in plant.last_problem()
+
+
+def test_the_packaged_data_matches_shared(shared_dir: Path) -> None:
+    for name in ("parameters.toml", "thrust_characteristics.csv"):
+        assert PARAMETERS_FILE.with_name(name).read_bytes() == (shared_dir / "tras" / name).read_bytes()
+    with open(shared_dir / "tras" / "thrust_characteristics.csv") as stream:
+        rows = [r for r in csv.reader(line for line in stream if not line.startswith("#"))]
+    assert len(rows) == 82  # header and 81 points
