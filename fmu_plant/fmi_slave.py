@@ -100,6 +100,7 @@ class DeclaredSlave(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.initialized = False
+        self.in_initialization = False
         self.failure: str | None = None
         for var in self.VARIABLES:
             setattr(self, var.name, var.start)
@@ -147,7 +148,24 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     # --- FMI entry points -----------------------------------------------------------------------------
+    def enter_initialization_mode(self) -> None:
+        self.in_initialization = True
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        if self.in_initialization:
+            self._refresh_initial_outputs()
+        return super().get_real(vrs)
+
+    def _refresh_initial_outputs(self) -> None:
+        """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
+        try:
+            if not self.configure():
+                self.publish()
+        except Exception:  # noqa: BLE001 - the same problem is reported at exitInitializationMode
+            pass
+
     def exit_initialization_mode(self) -> None:
+        self.in_initialization = False
         try:
             problems = self.configure()
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
