@@ -160,6 +160,11 @@ class FmuInstance:
                    "String": self.fmu.getString}
         return [getters[self.variable(n).type]([self.variable(n).valueReference])[0] for n in names]
 
+    def parameter_values(self) -> dict[str, Any]:
+        """Every parameter's present value, by name."""
+        names = [v.name for v in self.model_description.modelVariables if v.causality == "parameter"]
+        return dict(zip(names, self.get(names), strict=True))
+
     def real_port(self, names: list[str]) -> RealPort:
         """Preallocated ctypes access to the Real variables ``names``."""
         return RealPort(self, names)

@@ -310,6 +310,7 @@ def write_run_metadata(out_dir: Path, scenario: Scenario, result: RunResult, cos
         "fmus": {n.name: {"file": n.instance.path.name, "guid": n.instance.model_description.guid}
                  for n in cosim.nodes},
         "start_values": scenario.start_values,
+        "parameters": {n.name: n.instance.parameter_values() for n in cosim.nodes},
         "signals": [{"to": str(s.target), "times": s.times, "values": s.values} for s in scenario.signals],
     }
     (Path(out_dir) / "run.json").write_text(json.dumps(meta, indent=2) + "\n")

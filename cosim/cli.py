@@ -1,0 +1,143 @@
+"""The ``tras-cosim`` command line.
+
+Without a subcommand it is the README's one-liner: build both FMUs, run the ``paper`` and ``robust``
+scenarios into ``results/``, and write the figures and the report. Errors are one line on stderr and a
+non-zero exit status; nothing computed is lost (the results stay on disk).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .config_errors import ConfigError
+from .master import CosimError
+
+DEFAULT_RESULTS = Path("results")
+MAIN_SCENARIOS = ("paper", "robust")
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    from .fmu_build import build_all
+
+    for path in build_all(args.dest):
+        print(f"built {path}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from fmpy.validation import validate_fmu
+
+    from .fmu_build import RECIPES
+    from .paths import artifacts_dir
+
+    failed = 0
+    for recipe in RECIPES:
+        path = (args.dir or artifacts_dir()) / recipe.file_name
+        problems = validate_fmu(str(path)) if path.is_file() else [f"{path} does not exist"]
+        print(f"{path}: {'no problems found' if not problems else f'{len(problems)} problem(s)'}")
+        for problem in problems:
+            print(f"  - {problem}")
+        failed += bool(problems)
+    return 1 if failed else 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .master import run_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.coupling:
+        from dataclasses import replace
+        scenario = replace(scenario, coupling=args.coupling)
+    out = args.out or DEFAULT_RESULTS / scenario.name
+    result = run_scenario(scenario, out, fmu_dir=args.fmu_dir, progress=not args.quiet, keep=False)
+    rtf = (scenario.stop_time - scenario.start_time) / result.stepping_seconds
+    print(f"{scenario.name}: {result.steps} steps in {result.stepping_seconds:.2f} s "
+          f"(real-time factor {rtf:.1f}), results in {out}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    for folder in args.dirs:
+        report = write_report(Path(folder))
+        print(f"report: {report}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_benchmark
+
+    return run_benchmark(args)
+
+
+def cmd_default(args: argparse.Namespace) -> int:
+    from .fmu_build import build_all
+    from .master import run_scenario
+    from .report import write_report, write_summary
+    from .scenario import load_scenario
+
+    for path in build_all():
+        print(f"built {path}")
+    folders = []
+    for name in MAIN_SCENARIOS:
+        scenario = load_scenario(name)
+        out = DEFAULT_RESULTS / name
+        result = run_scenario(scenario, out, progress=not args.quiet, keep=False)
+        print(f"{name}: {result.steps} steps in {result.stepping_seconds:.2f} s, results in {out}")
+        print(f"report: {write_report(out)}")
+        folders.append(out)
+    print(f"summary: {write_summary(folders, DEFAULT_RESULTS / 'REPORT.md')}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tras-cosim", description=__doc__.splitlines()[0])
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    parser.set_defaults(handler=cmd_default)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("build", help="build both FMUs into artifacts/")
+    p.add_argument("--dest", type=Path, default=None, help="output folder (default: artifacts/)")
+    p.set_defaults(handler=cmd_build)
+
+    p = sub.add_parser("run", help="run a scenario (built-in name or TOML path)")
+    p.add_argument("scenario")
+    p.add_argument("--out", type=Path, default=None, help="results folder (default: results/NAME)")
+    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
+    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=cmd_run)
+
+    p = sub.add_parser("report", help="figures and a Markdown report from results folders")
+    p.add_argument("dirs", nargs="+")
+    p.set_defaults(handler=cmd_report)
+
+    p = sub.add_parser("validate", help="fmpy validate both FMUs")
+    p.add_argument("--dir", type=Path, default=None)
+    p.set_defaults(handler=cmd_validate)
+
+    p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
+    p.add_argument("--repeat", type=int, default=1, help="runs of each loop (the best is kept)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(handler=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except (ConfigError, CosimError) as error:
+        print(f"tras-cosim: error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("tras-cosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
