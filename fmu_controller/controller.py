@@ -64,9 +64,9 @@ class ControllerConfig:
     cos_psi_min: float = 0.25
     thrust_map_points: int = 21
     q_phi: float = 1e-10
-    q_dphi: float = 1e-7
+    q_dphi: float = 1e-8
     q_psi: float = 1e-10
-    q_dpsi: float = 1e-7
+    q_dpsi: float = 1e-8
     q_z_phi: float = 2e-8
     q_z_psi: float = 2e-8
     r_phi: float = 1e-6
