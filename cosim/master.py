@@ -86,6 +86,7 @@ class Cosimulation:
             raise
         self.by_name = {node.name: node for node in self.nodes}
         self.columns = ["time"] + [f"{n.name}.{v}" for n in self.nodes for v in n.outputs.names]
+        self.row_format = ",".join(["%.17g"] * len(self.columns))
         self.message_marks = {node.name: 0 for node in self.nodes}
         self._wire()
 
@@ -197,8 +198,7 @@ class Cosimulation:
         started = time.perf_counter()
         k = 0
         try:
-            row = self._row(t0)
-            self._record(row, 0, data, buffer)
+            self._record(self._row(t0), 0, data, buffer)
             for k in range(steps):
                 t = t0 + k * h
                 if gauss_seidel:
@@ -248,11 +248,10 @@ class Cosimulation:
             row.extend(node.outputs.values)
         return row
 
-    @staticmethod
-    def _record(row: list[float], index: int, data: np.ndarray | None, buffer: list[str]) -> None:
+    def _record(self, row: list[float], index: int, data: np.ndarray | None, buffer: list[str]) -> None:
         if data is not None:
             data[index] = row
-        buffer.append(",".join(map(repr, row)))
+        buffer.append(self.row_format % tuple(row))
 
     @staticmethod
     def _flush(stream: Any, buffer: list[str]) -> None:

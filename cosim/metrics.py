@@ -19,6 +19,18 @@ from dataclasses import dataclass
 import numpy as np
 
 SETTLE_SECONDS = 3.0
+METRIC_DEFINITIONS = (
+    "tracking error e = true angle minus the reference in use (plant.phi - controller.phi_ref, same for psi); "
+    "only samples at or after the activation time t_on count",
+    f"steady state: both references have been constant for at least {SETTLE_SECONDS:g} s; every move of "
+    f"either axis and the {SETTLE_SECONDS:g} s after it are transient",
+    "largest steady-state error: max |e| over the steady-state samples",
+    "largest transient error: max |e| over the transient samples",
+    "RMS error: root mean square of e over all samples after t_on",
+    "control effort: RMS of each PWM command after t_on, and its mean absolute change per sample "
+    "(a chattering measure)",
+)
+"""The definitions, as the report prints them."""
 AXES = (("phi", "azimuth"), ("psi", "pitch"))
 
 

@@ -116,8 +116,16 @@ class DeclaredSlave(Fmi2Slave):
                 nested=False,
             )
         self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
+        # Value reference -> attribute name of each Real (None for other types), for the fast accessors.
+        self.real_names = [v.name if v.type_name == "Real" else None for v in self.VARIABLES]
+        self.real_setters = [self.vars[vr].setter if name else None for vr, name in enumerate(self.real_names)]
 
     def _setter(self, var: Var):
+        if var.causality == "input":
+            def set_input(value: Any) -> None:
+                self.__dict__[var.name] = value
+            return set_input
+
         def set_value(value: Any) -> None:
             if var.variability == "fixed" and self.initialized:
                 self.log(f"{var.name} is a fixed parameter: setting it to {value!r} after initialisation "
@@ -152,9 +160,23 @@ class DeclaredSlave(Fmi2Slave):
         self.in_initialization = True
 
     def get_real(self, vrs: list[int]) -> list[float]:
+        """pythonfmu's get_real without a getter call per variable: this runs twice per step."""
         if self.in_initialization:
             self._refresh_initial_outputs()
-        return super().get_real(vrs)
+        values, names = self.__dict__, self.real_names
+        try:
+            return [values[names[vr]] for vr in vrs]
+        except (KeyError, IndexError, TypeError):
+            return super().get_real(vrs)  # raises pythonfmu's own error for a bad reference
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """pythonfmu's set_real, with the setters looked up by value reference."""
+        setters = self.real_setters
+        try:
+            for vr, value in zip(vrs, values, strict=True):
+                setters[vr](value)
+        except (IndexError, TypeError):
+            super().set_real(vrs, values)  # raises pythonfmu's own error for a bad reference
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
