@@ -103,7 +103,8 @@ class ControllerConfig:
     @classmethod
     def scalar_names(cls) -> tuple[str, ...]:
         """The fields that are one number each (all but parameters, moves and ranges)."""
-        return tuple(f.name for f in fields(cls) if f.type in ("float", "int"))
+        structured = ("parameters", "phi_moves", "psi_moves", "ranges")
+        return tuple(f.name for f in fields(cls) if f.name not in structured)
 
     def problems(self) -> list[str]:
         """Invalid settings, each as 'name = value: reason' with the FMU parameter names."""
