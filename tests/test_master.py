@@ -1,0 +1,131 @@
+"""The fmpy master: identity with the plain Python loop, coupling orders, results, errors, CLI, claims."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.config_errors import ConfigError
+from cosim.master import CosimError, run_scenario
+from cosim.metrics import claim_results, meets_claims, tracking_metrics
+from cosim.monolithic import run_monolithic
+from cosim.results_io import read_run
+from cosim.scenario import Signal, load_scenario, parse_scenario
+from cosim.system import Endpoint
+from fmu_plant.thrust import VENDOR_TABLES
+
+
+@pytest.fixture(scope="session")
+def fmus(plant_fmu: Path, controller_fmu: Path) -> Path:
+    """The folder holding both FMUs built from the working tree."""
+    assert plant_fmu.parent == controller_fmu.parent
+    return plant_fmu.parent
+
+
+def test_gauss_seidel_cosimulation_equals_the_plain_python_loop(fmus: Path) -> None:
+    scenario = replace(load_scenario("robust"), stop_time=12.0)  # noise, perturbed plant, active controller
+    cosim = run_scenario(scenario, fmu_dir=fmus)
+    plain = run_monolithic(scenario)
+    assert cosim.columns == list(plain)
+    for name in cosim.columns:
+        assert np.max(np.abs(cosim.column(name) - plain[name])) <= 1e-12, name
+    assert np.ptp(plain["plant.psi"]) > 0.3  # the pitch really moved
+
+
+def test_jacobi_delays_the_pwm_by_exactly_one_sample(fmus: Path) -> None:
+    scenario = replace(load_scenario("paper"), stop_time=12.0, start_values={"plant": {"encoder_counts": 0}})
+    runs = {c: run_scenario(replace(scenario, coupling=c), fmu_dir=fmus) for c in ("gauss-seidel", "jacobi")}
+    thrust = np.vectorize(VENDOR_TABLES.main.force_at)
+    for coupling, lag in (("gauss-seidel", 0), ("jacobi", 1)):
+        run = runs[coupling]
+        u, F = run.column("controller.u_main"), run.column("plant.F_psi")
+        # The thrust over step k is the PWM the plant received: this step's (Gauss-Seidel) or the last's (Jacobi).
+        assert np.array_equal(F[1 + lag:], thrust(u[1:len(u) - lag])), coupling
+    gap = max(np.max(np.abs(runs["jacobi"].column(f"plant.{a}") - runs["gauss-seidel"].column(f"plant.{a}")))
+              for a in ("phi", "psi"))
+    assert 1e-7 < gap < 2e-3  # visible, and bounded: 1 ms of extra loop delay
+
+
+@pytest.mark.parametrize("name", ["paper", "robust"])
+def test_scenarios_meet_the_papers_claims(fmus: Path, tmp_path: Path, name: str) -> None:
+    assert main(["run", name, "--out", str(tmp_path), "--fmu-dir", str(fmus), "-q"]) == 0
+    assert main(["report", str(tmp_path)]) == 0
+    run = read_run(tmp_path)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    for claim, value, holds in claim_results(metrics):
+        assert holds, f"{claim.text}: {value}"
+    assert meets_claims(metrics)
+    assert metrics["steady_seconds"] > 5.0 and metrics["transient_max_phi"] > 0.0
+    report = (tmp_path / "report.md").read_text()
+    assert "the paper's claims are all met" in report
+    for figure in ("fig06_azimuth_tracking", "fig07_pitch_tracking", "fig08_tracking_errors",
+                   "fig09_control_inputs", "fig10_angular_velocities", "fig11_disturbance_torques"):
+        assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
+
+
+def test_results_follow_the_cross_check_csv_conventions(fmus: Path, tmp_path: Path) -> None:
+    scenario = replace(load_scenario("paper"), stop_time=0.5)
+    result = run_scenario(scenario, tmp_path, fmu_dir=fmus)
+    lines = (tmp_path / "results.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    assert header[0] == '"time"' and all(h.startswith('"') and h.endswith('"') for h in header)
+    assert len(lines) == 1 + 501
+    assert {'"plant.phi"', '"plant.psi_m"', '"controller.u_main"', '"controller.z_psi_hat"'} <= set(header)
+    data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    assert np.array_equal(data, result.data)  # the CSV holds every bit
+    meta = json.loads((tmp_path / "run.json").read_text())
+    assert meta["parameters"]["controller"]["t_on"] == 5.0 and meta["steps"] == 500
+
+
+def test_an_fmu_error_stops_the_run_with_one_line_and_keeps_the_results(fmus: Path, tmp_path: Path) -> None:
+    bad = Signal(Endpoint("plant", "tau_dist_phi"), (0.0, 0.25), (0.0, math.nan))
+    scenario = replace(load_scenario("paper"), stop_time=1.0, signals=(bad,))
+    with pytest.raises(CosimError) as caught:
+        run_scenario(scenario, tmp_path, fmu_dir=fmus)
+    message = str(caught.value)
+    assert "\n" not in message
+    assert message.startswith("plant: doStep returned Discard at t = 0.25 s")
+    assert "tau_dist_phi = nan" in message
+    rows = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
+    assert rows[-1, 0] == pytest.approx(0.25) and len(rows) == 251
+    assert "tau_dist_phi = nan" in (tmp_path / "messages.log").read_text()
+
+
+def test_a_bad_parameter_stops_at_initialisation_naming_it(fmus: Path) -> None:
+    scenario = load_scenario("paper").with_start_values("plant", {"J_x": -0.001})
+    with pytest.raises(CosimError, match=r"^plant: exitInitializationMode logged an error: .*J_x = -0\.001"):
+        run_scenario(scenario, fmu_dir=fmus)
+
+
+@pytest.mark.parametrize(("text", "key"), [
+    ("stop_time = 'soon'", "stop_time"),
+    ("stop_time = 10\nstep_size = -1e-3", "step_size"),
+    ("stop_time = 10\ncoupling = 'sideways'", "coupling"),
+    ("stop_time = 10\nstop_tiem = 3", "stop_tiem"),
+    ("stop_time = 10\n[[signals]]\nto = 'plant.tau_dist_phi'\ntimes = [1.0, 0.5]\nvalues = [0, 1]", "signals[0].times"),
+    ("stop_time = 10\n[[signals]]\nto = 'plant'\ntimes = [0.0]\nvalues = [1]", "signals[0].to"),
+    ("stop_time = 10.0005", "stop_time"),
+])
+def test_malformed_scenarios_are_one_line_errors_naming_the_key(tmp_path: Path, text: str, key: str,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    import tomllib
+    with pytest.raises(ConfigError, match=re.escape(key)):
+        parse_scenario(tomllib.loads(text), "bad.toml", "bad")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tras-cosim: error: bad.toml") and key.split("[")[0] in err
+
+
+def test_an_unknown_start_value_is_named(fmus: Path) -> None:
+    scenario = load_scenario("paper").with_start_values("plant", {"m_main": 0.3})
+    with pytest.raises(ConfigError, match=r"start_values\.plant\.m_main"):
+        run_scenario(scenario, fmu_dir=fmus)
