@@ -55,15 +55,14 @@ def build_floor(fmu_dir: Path, work: Path) -> tuple[SystemDescription, Path]:
     return replace(system, name=f"{system.name}Floor", components=tuple(components)), work
 
 
-def _time_loop(system: SystemDescription | None, fmu_dir: Path, scenario: Scenario, out: Path,
-               repeat: int) -> float:
-    """Best stepping time (s) of ``repeat`` runs, recording every step to CSV."""
-    best = float("inf")
-    with Cosimulation(system, fmu_dir) as cosim:
-        for i in range(repeat):
-            if i:
-                cosim.reset()
-            best = min(best, cosim.run(scenario, out, keep=False).stepping_seconds)
+def _time_loops(loops: list[tuple[SystemDescription | None, Path, Scenario, Path]], repeat: int) -> list[float]:
+    """Best stepping time (s) of each loop over ``repeat`` rounds, the loops interleaved in every round so
+    that a change in the machine's load hits all of them alike; every step is recorded to CSV."""
+    best = [float("inf")] * len(loops)
+    for _ in range(repeat):
+        for i, (system, fmu_dir, scenario, out) in enumerate(loops):
+            with Cosimulation(system, fmu_dir) as cosim:
+                best[i] = min(best[i], cosim.run(scenario, out, keep=False).stepping_seconds)
     return best
 
 
@@ -77,8 +76,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
         floor_system, floor_dir = build_floor(fmu_dir, tmp)
         floor_scenario = replace(scenario, start_values={}, signals=())
         started = time.perf_counter()
-        full = _time_loop(None, fmu_dir, scenario, tmp / "full", repeat)
-        floor = _time_loop(floor_system, floor_dir, floor_scenario, tmp / "floor", repeat)
+        full, floor = _time_loops([(None, fmu_dir, scenario, tmp / "full"),
+                                   (floor_system, floor_dir, floor_scenario, tmp / "floor")], repeat)
         wall = time.perf_counter() - started
     simulated = scenario.stop_time - scenario.start_time
     for label, seconds in (("full loop (TrasController + TrasPlant)", full), ("floor (two trivial FMUs)", floor)):

@@ -121,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_validate)
 
     p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
-    p.add_argument("--repeat", type=int, default=1, help="runs of each loop (the best is kept)")
+    p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_bench)
     return parser

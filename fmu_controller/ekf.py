@@ -28,7 +28,7 @@ class ExtendedKalmanFilter:
     state and measurement components; ``x0`` is the initial estimate.
     """
 
-    __slots__ = ("model", "sample_time", "x", "P", "Q", "r_phi", "r_psi", "Phi", "_eye")
+    __slots__ = ("model", "sample_time", "x", "P", "Q", "r_phi", "r_psi", "Phi", "_eye", "_C", "_r")
 
     def __init__(self, model: TrasModel, sample_time: float, q: Sequence[float], r: Sequence[float],
                  p0: Sequence[float], x0: Sequence[float]) -> None:
@@ -39,25 +39,29 @@ class ExtendedKalmanFilter:
         self.Q = np.diag(np.asarray(q, dtype=float))
         self.r_phi, self.r_psi = float(r[0]), float(r[1])
         self._eye = np.eye(6)
+        self._C = np.zeros((2, 6))
+        self._C[0, 0] = self._C[1, 2] = 1.0  # C_m,e of eq. (31), ERRATA 6
+        self._r = np.array((self.r_phi, self.r_psi))
         self.Phi = np.eye(6)
         self.Phi[0, 1] = self.Phi[2, 3] = sample_time
 
     def correct(self, phi_m: float, psi_m: float) -> list[float]:
-        """Innovation with the encoder angles (rad), eqs. (37)-(39); returns the corrected estimate."""
+        """Innovation with the encoder angles (rad), eqs. (37)-(39); returns the corrected estimate.
+
+        Written for few numpy calls on these 6x6 matrices: each call costs more than its arithmetic.
+        """
         P = self.P
-        PC = P[:, 0:3:2]  # P C^T: the columns of phi and psi
-        s00, s01, s11 = float(P[0, 0]) + self.r_phi, float(P[0, 2]), float(P[2, 2]) + self.r_psi
-        det = s00 * s11 - s01 * s01
-        L = PC @ np.array(((s11, -s01), (-s01, s00))) / det
+        s00, s01, s11 = P.item(0) + self.r_phi, P.item(2), P.item(14) + self.r_psi
+        inv = 1.0 / (s00 * s11 - s01 * s01)
+        L = P[:, 0:3:2] @ np.array(((s11 * inv, -s01 * inv), (-s01 * inv, s00 * inv)))  # P C^T S^-1
         x = self.x
         d_phi, d_psi = phi_m - x[0], psi_m - x[2]
-        gain = L.tolist()
-        self.x = [xi + g0 * d_phi + g1 * d_psi for xi, (g0, g1) in zip(x, gain, strict=True)]
-        A = self._eye.copy()
-        A[:, 0] -= L[:, 0]
-        A[:, 2] -= L[:, 1]
-        P = A @ P @ A.T + (L * (self.r_phi, self.r_psi)) @ L.T
-        self.P = 0.5 * (P + P.T)
+        self.x = [xi + g0 * d_phi + g1 * d_psi for xi, (g0, g1) in zip(x, L.tolist(), strict=True)]
+        A = self._eye - L @ self._C
+        P = A @ P @ A.T + (L * self._r) @ L.T
+        P += P.T
+        P *= 0.5
+        self.P = P
         return self.x
 
     def predict(self, F_phi: float, F_psi: float) -> None:
@@ -66,15 +70,16 @@ class ExtendedKalmanFilter:
         model, Ts = self.model, self.sample_time
         ddphi, ddpsi = model.accelerations(phi, dphi, psi, dpsi, F_phi, F_psi, z_phi, z_psi)
         row_phi, row_psi = model.jacobian_extended(phi, dphi, psi, dpsi, F_phi, F_psi, z_phi, z_psi)
+        rows = [[Ts * v for v in row_phi], [Ts * v for v in row_psi]]
+        rows[0][1] += 1.0
+        rows[1][3] += 1.0
         Phi = self.Phi
-        Phi[1] = row_phi
-        Phi[3] = row_psi
-        Phi[1] *= Ts
-        Phi[3] *= Ts
-        Phi[1, 1] += 1.0
-        Phi[3, 3] += 1.0
-        P = Phi @ self.P @ Phi.T + self.Q
-        self.P = 0.5 * (P + P.T)
+        Phi[1:4:2] = rows  # Phi = I + T_s df/dx_e: rows 1 and 3 carry the dynamics
+        P = Phi @ self.P @ Phi.T
+        P += self.Q
+        P += P.T
+        P *= 0.5
+        self.P = P
         self.x = [phi + Ts * dphi, dphi + Ts * ddphi, psi + Ts * dpsi, dpsi + Ts * ddpsi, z_phi, z_psi]
 
     def snapshot(self) -> dict[str, Any]:
