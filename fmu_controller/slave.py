@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
 
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
@@ -136,10 +135,7 @@ class ControllerSlave(DeclaredSlave):
     license = "BSD-3-Clause"
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_C.T_s)
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self.core: ControllerCore | None = None
+    OUTPUTS = ControllerCore.OUTPUTS
 
     def config(self) -> ControllerConfig:
         """The controller configuration from the present parameter values."""
@@ -175,14 +171,3 @@ class ControllerSlave(DeclaredSlave):
             core.sample(current_time + i * T_s, phi_m, psi_m, reference)
         for message in core.drain_warnings():
             self.log(message, Fmi2Status.warning)
-
-    def publish(self) -> None:
-        core = self.core
-        for name in ControllerCore.OUTPUTS:
-            setattr(self, name, getattr(core, name))
-
-    def core_snapshot(self) -> dict[str, Any]:
-        return self.core.snapshot()
-
-    def core_restore(self, state: dict[str, Any]) -> None:
-        self.core.restore(state)

@@ -90,15 +90,17 @@ class SlaveFailure(Exception):
 class DeclaredSlave(Fmi2Slave):
     """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
 
-    A subclass implements :meth:`configure` (parameters to a new core, or a list of problems),
-    :meth:`step` (one communication step), :meth:`publish` (core values to the output attributes) and
-    :meth:`core_snapshot` / :meth:`core_restore`.
+    A subclass implements :meth:`configure` (parameters to a new ``self.core``, or a list of problems) and
+    :meth:`step` (one communication step). The core has the attributes named in ``OUTPUTS`` and JSON-safe
+    ``snapshot()`` / ``restore(state)`` methods.
     """
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
+    OUTPUTS: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        self.core: Any = None
         self.initialized = False
         self.in_initialization = False
         self.failure: str | None = None
@@ -145,15 +147,9 @@ class DeclaredSlave(Fmi2Slave):
 
     def publish(self) -> None:
         """Copy the core's outputs to the output attributes."""
-        raise NotImplementedError
-
-    def core_snapshot(self) -> dict[str, Any]:
-        """The core's full state, JSON-safe."""
-        raise NotImplementedError
-
-    def core_restore(self, state: dict[str, Any]) -> None:
-        """Inverse of :meth:`core_snapshot`."""
-        raise NotImplementedError
+        core, values = self.core, self.__dict__
+        for name in self.OUTPUTS:
+            values[name] = getattr(core, name)
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
@@ -225,7 +221,7 @@ class DeclaredSlave(Fmi2Slave):
         state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
                                  "initialized": self.initialized, "failure": self.failure}
         if self.initialized and self.failure is None:
-            state["core"] = self.core_snapshot()
+            state["core"] = self.core.snapshot()
         return state
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
@@ -236,4 +232,4 @@ class DeclaredSlave(Fmi2Slave):
             if self.configure():
                 self.failure = "restored state has invalid parameters"
             else:
-                self.core_restore(state["core"])
+                self.core.restore(state["core"])

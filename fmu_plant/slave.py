@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 from pythonfmu import DefaultExperiment
 
@@ -79,10 +78,6 @@ class PlantSlave(DeclaredSlave):
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.001)
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self.core: PlantCore | None = None
-
     def config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
         parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
@@ -110,14 +105,3 @@ class PlantSlave(DeclaredSlave):
     def step(self, current_time: float, step_size: float) -> None:
         self._push_inputs()
         self.core.advance(step_size)
-
-    def publish(self) -> None:
-        core = self.core
-        for name in self.OUTPUTS:
-            setattr(self, name, getattr(core, name))
-
-    def core_snapshot(self) -> dict[str, Any]:
-        return self.core.snapshot()
-
-    def core_restore(self, state: dict[str, Any]) -> None:
-        self.core.restore(state)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
+from fmu_checks import continuations_from_saved_state
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FMI2_WARNING, FmuInstance
 from fmu_controller.controller import ControllerConfig, ControllerCore
@@ -132,16 +133,8 @@ def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInsta
 def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance) -> None:
     start(controller, {"t_on": 0.3}, *measurements(0))
     trajectory(controller, 0, 1000)
-    fmu = controller.fmu
-    state = fmu.getFMUstate()
-    serialized = fmu.serializeFMUstate(state)
-    first = trajectory(controller, 1000, 2000)
-    fmu.setFMUstate(state)
-    again = trajectory(controller, 1000, 2000)
-    fmu.setFMUstate(fmu.deSerializeFMUstate(serialized))
-    from_bytes = trajectory(controller, 1000, 2000)
+    first, again, from_bytes = continuations_from_saved_state(controller, lambda: trajectory(controller, 1000, 2000))
     assert first == again == from_bytes
-    fmu.freeFMUstate(state)
 
 
 def test_reset_brings_back_the_initial_behaviour(controller: FmuInstance) -> None:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
+from fmu_checks import continuations_from_saved_state
 from scipy.integrate import solve_ivp
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
@@ -131,17 +132,9 @@ def _trajectory(plant: FmuInstance, t0: float, t1: float) -> list[tuple[float, .
 def test_state_restore_and_serialization_repeat_bit_identically(plant: FmuInstance) -> None:
     start(plant, {"noise_std_phi": 1e-3, "noise_std_psi": 2e-3, "noise_seed": 42, "tau_main": 0.3})
     _trajectory(plant, 0.0, 10.0)
-    fmu = plant.fmu
-    state = fmu.getFMUstate()
-    serialized = fmu.serializeFMUstate(state)
-    first = _trajectory(plant, 10.0, 20.0)
-    fmu.setFMUstate(state)
-    again = _trajectory(plant, 10.0, 20.0)
-    fmu.setFMUstate(fmu.deSerializeFMUstate(serialized))
-    from_bytes = _trajectory(plant, 10.0, 20.0)
+    first, again, from_bytes = continuations_from_saved_state(plant, lambda: _trajectory(plant, 10.0, 20.0))
     assert first == again == from_bytes
     assert len({row[0] - row[2] for row in first}) > 100  # the noise really is in the saved state
-    fmu.freeFMUstate(state)
 
 
 def test_reset_brings_back_the_initial_behaviour(plant: FmuInstance) -> None:

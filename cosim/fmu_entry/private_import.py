@@ -5,6 +5,15 @@ run this file with :func:`runpy.run_path` (so it is never cached under a shared 
 :func:`load_private`, which imports the packages found in the FMU's ``resources`` folder and then takes them
 out of ``sys.modules`` again, restoring whatever was there before. The FMU keeps references to its own
 module objects; another FMU, or the host, that imports a package of the same name gets its own.
+
+Two quirks of pythonfmu 0.7.0 shape the entry scripts:
+
+- it caches the entry module per process and executes its source again at every instantiation, with that
+  instantiation's ``resources`` folder first on ``sys.path``; the scripts take their packages from there,
+  not from ``__file__``, which may belong to an earlier (and since deleted) extraction of the FMU;
+- at each of those executions it releases a reference to the module's globals that it never took
+  (``Py_DECREF`` of the borrowed ``PyModule_GetDict``); the scripts keep one more reference in the list
+  ``_globals_refs`` per execution, so the dictionary is never freed under the live module.
 """
 
 import importlib

@@ -1,0 +1,22 @@
+"""Checks that more than one FMU's tests use."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from cosim.fmu_instance import FmuInstance
+
+
+def continuations_from_saved_state(instance: FmuInstance, run_on: Callable[[], Any]) -> tuple[Any, Any, Any]:
+    """Save the FMU state, run on; restore it and run on again; restore it via serialized bytes, run on."""
+    fmu = instance.fmu
+    state = fmu.getFMUstate()
+    serialized = fmu.serializeFMUstate(state)
+    first = run_on()
+    fmu.setFMUstate(state)
+    again = run_on()
+    fmu.setFMUstate(fmu.deSerializeFMUstate(serialized))
+    from_bytes = run_on()
+    fmu.freeFMUstate(state)
+    return first, again, from_bytes
