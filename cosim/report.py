@@ -30,6 +30,7 @@ def _axes(title: str, rows: int = 1):
 
 def _finish(fig, axes, run: RunData, path: Path) -> None:
     for ax in axes:
+        ax.set_xlim(run["time"][0], run["time"][-1])
         ax.axvline(run.t_on, color="0.6", lw=0.8, ls=":")
         ax.grid(True, lw=0.3)
         ax.legend(loc="best", fontsize=8)
@@ -53,8 +54,10 @@ def write_figures(run: RunData) -> list[Path]:
         _finish(fig, [ax], run, path)
 
     fig, axes = _axes(FIGURES[2][1], 2)
+    active = t >= run.t_on  # before t_on the "reference" is just the measured pose
     for ax, (axis, label) in zip(axes, (("phi", "azimuth"), ("psi", "pitch")), strict=True):
-        ax.plot(t, run[f"plant.{axis}"] - run[f"controller.{axis}_ref"], lw=0.8, label=f"e_{axis} ({label})")
+        error = run[f"plant.{axis}"] - run[f"controller.{axis}_ref"]
+        ax.plot(t[active], error[active], lw=0.8, label=f"e_{axis} = {axis} - {axis}_d ({label})")
         ax.set_ylabel("error in rad")
     _finish(fig, axes, run, paths[2])
 
