@@ -136,16 +136,21 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A built-in scenario by name (``paper``, ``robust``) or a scenario TOML file by path."""
+def read_named_toml(name_or_path: str | Path, folder: Path, kind: str) -> tuple[Path, dict[str, Any]]:
+    """A built-in ``kind`` file by name from ``folder``, or a TOML file by path: its path and its table."""
     path = Path(name_or_path)
-    if not path.suffix and (SCENARIO_DIR / f"{path.name}.toml").is_file():
-        path = SCENARIO_DIR / f"{path.name}.toml"
+    if not path.suffix and (folder / f"{path.name}.toml").is_file():
+        path = folder / f"{path.name}.toml"
     if not path.is_file():
-        known = ", ".join(builtin_scenarios())
-        raise ConfigError(f"scenario {str(name_or_path)!r}: no such file or built-in scenario ({known})")
+        known = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
+        raise ConfigError(f"{kind} {str(name_or_path)!r}: no such file or built-in {kind} ({known})")
     try:
-        data = tomllib.loads(path.read_text())
+        return path, tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path.name}: not valid TOML: {error}") from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A built-in scenario by name (``paper``, ``robust``) or a scenario TOML file by path."""
+    path, data = read_named_toml(name_or_path, SCENARIO_DIR, "scenario")
     return parse_scenario(data, path.name, path.stem)
