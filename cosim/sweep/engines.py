@@ -1,0 +1,130 @@
+"""Where the runs execute: a local process pool (the default) or a Dask distributed cluster.
+
+Every worker is a process of its own with one FMU pair (pythonfmu holds the GIL, so threads would not run
+in parallel). The local pool starts its workers with ``forkserver`` where the platform has it, else
+``spawn``: never ``fork``, which would copy a parent's loaded FMU libraries. Dask is imported only here,
+and only when a Dask engine is chosen; its workers receive the FMUs as bytes, so they need the
+``tras-cosim`` package but not this machine's file system.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import signal
+import uuid
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from .errors import RunLost, SweepError
+from .fmus import FmuSet
+from .worker import RunTask, run_task
+
+DASK_MISSING = "the Dask engines need dask[distributed]: pip install 'tras-cosim[cluster]'"
+CONNECT_TIMEOUT = 30.0
+"""s to reach a scheduler, and to wait for its first worker."""
+
+
+def available_cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _ignore_interrupt() -> None:
+    """Worker initialiser: Ctrl-C is the coordinator's to handle (it lets running runs finish)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class LocalEngine:
+    """A process pool on this machine."""
+
+    def __init__(self, fmus: FmuSet, workers: int | None = None, jobs: int | None = None) -> None:
+        self.workers = min(workers or available_cores(), jobs or available_cores())
+        methods = multiprocessing.get_all_start_methods()
+        method = "forkserver" if "forkserver" in methods else "spawn"
+        self.fmu_dir = fmus.folder.resolve()
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(method),
+                                        initializer=_ignore_interrupt)
+        self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
+
+    def submit(self, task: RunTask) -> Any:
+        return self.pool.submit(run_task, task, self.fmu_dir)
+
+    def as_completed(self, futures: Iterable[Any]) -> Iterator[Any]:
+        return as_completed(futures)
+
+    def result(self, future: Any) -> dict[str, Any]:
+        """A finished run's row; a dead worker process stops the campaign (rerun to resume)."""
+        try:
+            return future.result()
+        except BrokenProcessPool:
+            raise SweepError("a worker process died; the finished rows are kept: run the command again "
+                             "to resume") from None
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskEngine:
+    """A Dask distributed client: to a running scheduler, or to a LocalCluster it starts on loopback."""
+
+    def __init__(self, fmus: FmuSet, scheduler: str | None = None, local_workers: int | None = None) -> None:
+        try:
+            import distributed
+        except ImportError:
+            raise SweepError(DASK_MISSING) from None
+        self.distributed = distributed
+        self.cluster = None
+        try:
+            if scheduler is None:
+                self.cluster = distributed.LocalCluster(
+                    n_workers=local_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address=None, silence_logs=logging.ERROR)
+                self.client = distributed.Client(self.cluster)
+                where = "Dask LocalCluster on 127.0.0.1"
+            else:
+                self.client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
+                self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+                where = f"Dask scheduler {scheduler}"
+        except (OSError, TimeoutError) as error:
+            self.close()
+            raise SweepError(f"dask: cannot reach {scheduler or 'a LocalCluster'} "
+                             f"({type(error).__name__}: {error})") from None
+        self.workers = sum(w["nthreads"] for w in self.client.scheduler_info()["workers"].values())
+        self.description = f"{where} ({self.workers} worker threads)"
+        self.fmus = self.client.scatter(fmus.bundle, broadcast=True)
+
+    def submit(self, task: RunTask) -> Any:
+        return self.client.submit(run_task, task, self.fmus, pure=False,
+                                  key=f"tras-run-{task.index:05d}-{uuid.uuid4().hex[:8]}")
+
+    def as_completed(self, futures: Iterable[Any]) -> Iterator[Any]:
+        return self.distributed.as_completed(list(futures))
+
+    def result(self, future: Any) -> dict[str, Any]:
+        """A finished run's row; :class:`RunLost` when its worker process died each time it was tried."""
+        try:
+            return future.result()
+        except self.distributed.KilledWorker as error:
+            raise RunLost(f"the worker process died running this run ({type(error).__name__})") from None
+
+    def close(self) -> None:
+        if getattr(self, "client", None) is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def make_engine(fmus: FmuSet, workers: int | None = None, scheduler: str | None = None,
+                dask_local: int | None = None, jobs: int | None = None) -> LocalEngine | DaskEngine:
+    """The local pool (at most ``jobs`` workers), unless ``scheduler`` (tcp://HOST:PORT) or ``dask_local``
+    (workers) asks for Dask."""
+    for flag, value in (("--workers", workers), ("--dask-local", dask_local)):
+        if value is not None and value < 1:
+            raise SweepError(f"{flag} must be at least 1, got {value}")
+    if scheduler is not None or dask_local is not None:
+        return DaskEngine(fmus, scheduler, dask_local)
+    return LocalEngine(fmus, workers, jobs)

@@ -1,0 +1,152 @@
+"""A campaign from start (or resumption) to summary: check, sample, write run files, run, record, report.
+
+Output folder layout::
+
+    campaign.json          what the rows were made from (see :mod:`cosim.sweep.resume`)
+    runs/run-00042.toml    run 42's complete scenario: ``tras-cosim run runs/run-00042.toml`` replays it
+    results.csv            one row per finished run (see :mod:`cosim.sweep.table`)
+    summary.md, summary.png
+
+Ctrl-C stops submitting, lets the runs in progress finish and records them; the next invocation resumes.
+"""
+
+from __future__ import annotations
+
+import shlex
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .campaign import Campaign
+from .engines import make_engine
+from .errors import RunLost
+from .fmus import FmuSet, load_fmus
+from .resume import check_manifest
+from .sampling import RunSpec, nominal_values, sample_run
+from .scenario_toml import scenario_toml
+from .table import TABLE_NAME, ResultsTable, table_columns
+from .worker import RunTask, failed_row
+
+DEFAULT_SWEEPS = Path("results") / "sweeps"
+RUNS_DIR = "runs"
+
+
+@dataclass
+class CampaignOutcome:
+    """What an invocation did: which runs it found finished, which it ran, and where everything is."""
+
+    campaign: Campaign
+    out_dir: Path
+    engine: str = ""
+    kept: list[int] = field(default_factory=list)
+    ran: list[int] = field(default_factory=list)
+    summary: Path | None = None
+
+    @property
+    def table(self) -> Path:
+        return self.out_dir / TABLE_NAME
+
+
+def run_file(out_dir: Path, index: int) -> Path:
+    """Where run ``index``'s scenario file is."""
+    return Path(out_dir) / RUNS_DIR / f"run-{index:05d}.toml"
+
+
+def recipe(out_dir: Path, index: int, fmu_dir: Path | None = None) -> str:
+    """The command that replays run ``index`` alone through the master."""
+    command = ["tras-cosim", "run", str(run_file(out_dir, index)),
+               "--out", str(Path(out_dir) / "replay" / f"run-{index:05d}")]
+    if fmu_dir is not None:
+        command += ["--fmu-dir", str(fmu_dir)]
+    return shlex.join(command)
+
+
+def _write_run_files(out_dir: Path, campaign: Campaign, specs: list[RunSpec], fmu_dir: Path | None) -> list[str]:
+    """Each run's scenario file (rewritten only when missing or different); returns their texts."""
+    texts = []
+    (Path(out_dir) / RUNS_DIR).mkdir(parents=True, exist_ok=True)
+    for spec in specs:
+        header = (f"Run {spec.index} of campaign {campaign.name} (master seed {campaign.seed}); replay it with\n"
+                  f"  {recipe(out_dir, spec.index, fmu_dir)}")
+        text = scenario_toml(spec.scenario, header)
+        path = run_file(out_dir, spec.index)
+        if not path.is_file() or path.read_text() != text:
+            path.write_text(text)
+        texts.append(text)
+    return texts
+
+
+def prepare(campaign: Campaign, out_dir: Path, fmus: FmuSet, fmu_dir: Path | None = None) -> list[RunTask]:
+    """Check the campaign against the FMUs and the folder, and write every run's scenario file."""
+    fmus.check(campaign)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    check_manifest(out_dir, campaign, fmus.bundle.digest)
+    nominals = nominal_values(campaign, fmus.default)
+    specs = [sample_run(campaign, i, nominals) for i in range(campaign.runs)]
+    texts = _write_run_files(out_dir, campaign, specs, fmu_dir)
+    return [RunTask(s.index, text, s.values, campaign.max_abs_angle) for s, text in zip(specs, texts, strict=True)]
+
+
+def run_campaign(campaign: Campaign, out_dir: Path | None = None, fmu_dir: Path | None = None,
+                 workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
+                 progress: bool = True, report: bool = True, echo: Callable[[str], None] = print) -> CampaignOutcome:
+    """Run (or resume) ``campaign`` into ``out_dir`` (default ``results/sweeps/NAME``) on the chosen engine."""
+    out_dir = Path(out_dir) if out_dir is not None else DEFAULT_SWEEPS / campaign.name
+    fmus = load_fmus(fmu_dir)
+    tasks = prepare(campaign, out_dir, fmus, fmu_dir)
+    outcome = CampaignOutcome(campaign, out_dir)
+    with ResultsTable(out_dir / TABLE_NAME, table_columns(campaign.parameter_columns())) as table:
+        finished = table.finished()
+        outcome.kept = sorted(finished & set(range(campaign.runs)))
+        pending = [task for task in tasks if task.index not in finished]
+        if pending:
+            _execute(pending, table, outcome, fmus, workers, scheduler, dask_local, progress, echo)
+    if report:
+        from .report import write_summary
+
+        outcome.summary = write_summary(out_dir, campaign)
+    return outcome
+
+
+def _execute(tasks: list[RunTask], table: ResultsTable, outcome: CampaignOutcome, fmus: FmuSet,
+             workers: int | None, scheduler: str | None, dask_local: int | None, progress: bool,
+             echo: Callable[[str], None]) -> None:
+    """Submit every task, append each row as its run finishes; on Ctrl-C record the runs in progress."""
+    campaign = outcome.campaign
+    engine = make_engine(fmus, workers, scheduler, dask_local, jobs=len(tasks))
+    outcome.engine = engine.description
+    echo(f"{campaign.name}: {campaign.runs} runs, {len(outcome.kept)} finished, {len(tasks)} to run on "
+         f"{engine.description}; rows go to {outcome.table}")
+    bar = tqdm(total=campaign.runs, initial=len(outcome.kept), unit="run", desc=campaign.name,
+               disable=not progress, smoothing=0.1)
+    failed = sum(row["status"] == "failed" for row in table.rows)
+
+    def record(future: object, task: RunTask) -> None:
+        nonlocal failed
+        try:
+            row = engine.result(future)
+        except RunLost as error:
+            row = failed_row(task, str(error))
+        table.append(row)
+        outcome.ran.append(task.index)
+        failed += row["status"] == "failed"
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.update(1)
+
+    try:
+        futures = {engine.submit(task): task for task in tasks}
+        try:
+            for future in engine.as_completed(futures):
+                record(future, futures[future])
+        except KeyboardInterrupt:
+            done = set(outcome.ran)
+            running = [f for f, task in futures.items() if task.index not in done and not f.cancel()]
+            echo(f"\ninterrupted: recording the {len(running)} runs in progress (Ctrl-C again to stop now)")
+            for future in engine.as_completed(running):
+                record(future, futures[future])
+            raise
+    finally:
+        bar.close()
+        engine.close()
