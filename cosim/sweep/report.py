@@ -1,0 +1,152 @@
+"""A campaign's summary: ``summary.md`` (share of runs meeting each paper claim, metric statistics, the
+worst runs with their drawn values and replay commands, the failures) and ``summary.png`` (histograms of
+the claim metrics against their bounds, box plots of the RMS errors and the control effort)."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..metrics import PAPER_CLAIMS
+from .campaign import Campaign
+from .runner import recipe
+from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows
+
+SUMMARY_NAME, FIGURE_NAME = "summary.md", "summary.png"
+WORST = 5
+UNITS = {"steady_seconds": "s", "effort_rms_u_main": "1", "effort_rms_u_tail": "1",
+         "effort_mean_du_main": "1/sample", "effort_mean_du_tail": "1/sample"}
+"""Units of the metric columns; the others are tracking errors in rad."""
+
+
+def _value(row: dict[str, str], column: str) -> float:
+    value = parse_cell(row.get(column, ""))
+    return math.nan if value is None else float(value)
+
+
+def worst_ratio(row: dict[str, str]) -> tuple[float, str]:
+    """The largest claim metric over its bound, and that claim's metric; a failed run ranks first (inf),
+    a metric without samples (NaN, e.g. no steady state in a short run) is left out of the ranking."""
+    if row["status"] != "ok":
+        return math.inf, "(failed)"
+    ratios = [(_value(row, c.metric) / c.bound, c.metric) for c in PAPER_CLAIMS]
+    return max(((r, m) for r, m in ratios if not math.isnan(r)), default=(math.nan, "(none)"))
+
+
+def _number(text: str) -> str:
+    """A numeric cell for reading: integers as they are, floats to 6 significant digits."""
+    value = parse_cell(text)
+    return text if value is None or text.lstrip("-").isdigit() else f"{value:.6g}"
+
+
+def _cell(text: str) -> str:
+    """Text safe inside a Markdown table cell."""
+    return text.replace("|", "\\|")
+
+
+def _share(count: int, total: int) -> str:
+    return f"{100.0 * count / total:.1f} %" if total else "-"
+
+
+def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) -> str:
+    """The Markdown summary of the finished rows of ``campaign``."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    failed = [r for r in rows if r["status"] != "ok"]
+    n = len(rows)
+    scenario = campaign.scenario
+    lines = [f"# Campaign {campaign.name}", ""] + ([campaign.description, ""] if campaign.description else []) + [
+             f"Base scenario `{scenario.name}` ({scenario.stop_time - scenario.start_time:g} s at "
+             f"{scenario.step_size:g} s, {scenario.coupling}), master seed {campaign.seed}. "
+             f"{n} of {campaign.runs} runs finished: {len(ok)} ok, {len(failed)} failed. "
+             f"Rows: `{TABLE_NAME}`. Any run replays alone: `{recipe(out_dir, 0)}` (run 0).", "",
+             "## Paper claims", "", "A failed run meets no claim.", "",
+             "| claim | runs meeting it | share of finished runs |", "| --- | ---: | ---: |"]
+    for claim in PAPER_CLAIMS:
+        count = sum(r.get(f"claim_{claim.metric}") == "true" for r in rows)
+        lines.append(f"| {claim.text} | {count} | {_share(count, n)} |")
+    count = sum(r.get("meets_claims") == "true" for r in rows)
+    lines += [f"| **all claims** | **{count}** | **{_share(count, n)}** |", "",
+              "## Metrics of the runs that finished", "",
+              "| metric | unit | min | median | 95th percentile | max |", "| --- | --- | ---: | ---: | ---: | ---: |"]
+    for column in METRIC_COLUMNS:
+        values = np.array([_value(r, column) for r in ok])
+        values = values[np.isfinite(values)]
+        if values.size:
+            stats = (values.min(), np.median(values), np.percentile(values, 95), values.max())
+            lines.append(f"| {column} | {UNITS.get(column, 'rad')} | " + " | ".join(f"{v:.4g}" for v in stats) + " |")
+    lines += ["", f"![metrics]({FIGURE_NAME})", ""]
+    lines += _worst_table(campaign, rows, out_dir)
+    if failed:
+        lines += ["", "## Failures", "", "| reason | runs |", "| --- | ---: |"]
+        reasons = Counter(r["reason"] for r in failed)
+        lines += [f"| {_cell(reason)} | {count} |" for reason, count in reasons.most_common()]
+    return "\n".join(lines) + "\n"
+
+
+def _worst_table(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) -> list[str]:
+    def rank(row: dict[str, str]) -> tuple[float, int]:
+        ratio = worst_ratio(row)[0]
+        return (-ratio if not math.isnan(ratio) else math.inf, int(row["index"]))
+
+    worst = sorted(rows, key=rank)[:WORST]
+    if not worst:
+        return []
+    lines = ["## Worst runs", "", "Ranked by the largest claim metric over its bound.", "",
+             "| | " + " | ".join(f"run {r['index']}" for r in worst) + " |",
+             "| --- |" + " ---: |" * len(worst)]
+
+    def line(label: str, cells: list[str]) -> None:
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+
+    line("status", [r["status"] for r in worst])
+    line("worst claim", [worst_ratio(r)[1] for r in worst])
+    line("metric / bound", [f"{worst_ratio(r)[0]:.3g}" if r["status"] == "ok" else "-" for r in worst])
+    for column in campaign.parameter_columns():
+        line(f"`{column}`", [_number(r.get(column, "")) for r in worst])
+    lines += ["", "Replay:", ""] + [f"- run {r['index']}: `{recipe(out_dir, int(r['index']))}`" for r in worst]
+    return lines
+
+
+def write_figure(rows: list[dict[str, str]], path: Path, title: str) -> Path:
+    """Histograms of the claim metrics with their bounds, box plots of RMS errors and effort."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    fig = Figure(figsize=(12, 7), layout="constrained")
+    fig.suptitle(f"{title}: {len(ok)} ok runs of {len(rows)}")
+    axes = fig.subplots(2, 3)
+    for ax, claim in zip(axes.flat, PAPER_CLAIMS, strict=False):
+        values = np.array([_value(r, claim.metric) for r in ok])
+        values = values[np.isfinite(values) & (values > 0.0)]
+        if values.size:  # log bins: the margin to the bound is what matters, often a factor of ten
+            ax.hist(values, bins=np.geomspace(values.min() / 1.2, max(values.max(), claim.bound) * 1.2, 40),
+                    color="tab:blue", alpha=0.8)
+        else:
+            ax.text(0.5, 0.5, "no samples", transform=ax.transAxes, ha="center")
+        ax.axvline(claim.bound, color="tab:red", ls="--", label=f"claim: {claim.bound:g} rad")
+        ax.set_xscale("log")
+        ax.set_xlabel(f"{claim.metric} in rad (log scale)")
+        ax.set_ylabel("runs")
+        ax.legend(fontsize=8)
+    for ax, columns, label in ((axes.flat[4], ("rms_phi", "rms_psi"), "RMS tracking error in rad"),
+                               (axes.flat[5], ("effort_rms_u_main", "effort_rms_u_tail"), "RMS PWM command")):
+        data = [np.array([_value(r, c) for r in ok]) for c in columns]
+        ax.boxplot([d[np.isfinite(d)] for d in data], tick_labels=list(columns))
+        ax.set_ylabel(label)
+    for ax in axes.flat:
+        ax.grid(True, lw=0.3)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def write_summary(out_dir: Path, campaign: Campaign) -> Path:
+    """``summary.md`` and ``summary.png`` from the folder's results table; returns the Markdown's path."""
+    out_dir = Path(out_dir)
+    _, rows = read_rows(out_dir / TABLE_NAME)
+    rows = sorted((r for r in rows if int(r["index"]) < campaign.runs), key=lambda r: int(r["index"]))
+    write_figure(rows, out_dir / FIGURE_NAME, campaign.name)
+    path = out_dir / SUMMARY_NAME
+    path.write_text(summary_text(campaign, rows, out_dir))
+    return path
