@@ -74,6 +74,17 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return run_benchmark(args)
 
 
+def cmd_env(args: argparse.Namespace) -> int:
+    from .hostenv import HostEnvError, export_lines
+
+    try:
+        sys.stdout.write(export_lines())
+    except HostEnvError as error:
+        print(f"tras-cosim: error: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_default(args: argparse.Namespace) -> int:
     from .fmu_build import build_all
     from .master import run_scenario
@@ -124,6 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_bench)
+
+    p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
+    p.set_defaults(handler=cmd_env)
     return parser
 
 
