@@ -60,9 +60,13 @@ RECIPES = (PLANT, CONTROLLER)
 
 
 def build_all(dest: Path | None = None) -> list[Path]:
-    """Build both FMUs into ``dest`` (default: the artifacts folder); return their paths."""
+    """Build both FMUs into ``dest`` (default: the artifacts folder), then the closed loop's SSP archive
+    from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
+    from .ssp import write_ssp
+
     dest = artifacts_dir() if dest is None else Path(dest)
-    return [build_fmu(recipe, dest) for recipe in RECIPES]
+    fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
+    return [*fmus, write_ssp(dest)]
 
 
 def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
