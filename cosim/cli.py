@@ -108,6 +108,37 @@ def cmd_other_tools(args: argparse.Namespace) -> int:
         return 1
 
 
+def cmd_env(args: argparse.Namespace) -> int:
+    from .hostenv import HostEnvError, export_lines
+
+    try:
+        sys.stdout.write(export_lines())
+    except HostEnvError as error:
+        print(f"tras-cosim: error: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_other_tools(args: argparse.Namespace) -> int:
+    from .other_tools import ToolError, compare_tools
+    from .paths import artifacts_dir
+    from .ssp import SSP_NAME
+
+    try:
+        return compare_tools(args.ssp or artifacts_dir() / SSP_NAME, args.tool or None, args.stop_time)
+    except ToolError as error:
+        print(f"tras-cosim: error: {error}", file=sys.stderr)
+        return 1
+
+
+def cmd_crosscheck(args: argparse.Namespace) -> int:
+    from .cross_check import write_cross_check
+
+    for folder in write_cross_check(args.dest, args.fmu_dir):
+        print(f"cross-check material: {folder}")
+    return 0
+
+
 def cmd_default(args: argparse.Namespace) -> int:
     from .fmu_build import build_all
     from .master import run_scenario
@@ -171,6 +202,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stop-time", type=float, default=None, help="s (default: the archive's, 60)")
     p.add_argument("--ssp", type=Path, default=None, help="the archive (default: artifacts/TrasClosedLoop.ssp)")
     p.set_defaults(handler=cmd_other_tools)
+
+    p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
+    p.set_defaults(handler=cmd_env)
+
+    p = sub.add_parser("other-tools", help="run TrasClosedLoop.ssp in libcosim and ECOS, compare with the master")
+    p.add_argument("--tool", action="append", choices=("libcosim", "ecos", "ecos-cli"),
+                   help="a tool to run (repeatable; default: all three)")
+    p.add_argument("--stop-time", type=float, default=None, help="s (default: the archive's, 60)")
+    p.add_argument("--ssp", type=Path, default=None, help="the archive (default: artifacts/TrasClosedLoop.ssp)")
+    p.set_defaults(handler=cmd_other_tools)
+
+    p = sub.add_parser("crosscheck", help="FMI cross-check material for both FMUs into artifacts/cross-check")
+    p.add_argument("--dest", type=Path, default=None, help="repository root (default: artifacts/cross-check)")
+    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p.set_defaults(handler=cmd_crosscheck)
     return parser
 
 
