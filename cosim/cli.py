@@ -85,40 +85,6 @@ def cmd_env(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_env(args: argparse.Namespace) -> int:
-    from .hostenv import HostEnvError, export_lines
-
-    try:
-        sys.stdout.write(export_lines())
-    except HostEnvError as error:
-        print(f"tras-cosim: error: {error}", file=sys.stderr)
-        return 1
-    return 0
-
-
-def cmd_other_tools(args: argparse.Namespace) -> int:
-    from .other_tools import ToolError, compare_tools
-    from .paths import artifacts_dir
-    from .ssp import SSP_NAME
-
-    try:
-        return compare_tools(args.ssp or artifacts_dir() / SSP_NAME, args.tool or None, args.stop_time)
-    except ToolError as error:
-        print(f"tras-cosim: error: {error}", file=sys.stderr)
-        return 1
-
-
-def cmd_env(args: argparse.Namespace) -> int:
-    from .hostenv import HostEnvError, export_lines
-
-    try:
-        sys.stdout.write(export_lines())
-    except HostEnvError as error:
-        print(f"tras-cosim: error: {error}", file=sys.stderr)
-        return 1
-    return 0
-
-
 def cmd_other_tools(args: argparse.Namespace) -> int:
     from .other_tools import ToolError, compare_tools
     from .paths import artifacts_dir
@@ -189,19 +155,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(handler=cmd_bench)
-
-    p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
-    p.set_defaults(handler=cmd_env)
-
-    p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
-    p.set_defaults(handler=cmd_env)
-
-    p = sub.add_parser("other-tools", help="run TrasClosedLoop.ssp in libcosim and ECOS, compare with the master")
-    p.add_argument("--tool", action="append", choices=("libcosim", "ecos", "ecos-cli"),
-                   help="a tool to run (repeatable; default: all three)")
-    p.add_argument("--stop-time", type=float, default=None, help="s (default: the archive's, 60)")
-    p.add_argument("--ssp", type=Path, default=None, help="the archive (default: artifacts/TrasClosedLoop.ssp)")
-    p.set_defaults(handler=cmd_other_tools)
 
     p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
     p.set_defaults(handler=cmd_env)
