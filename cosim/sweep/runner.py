@@ -7,7 +7,8 @@ Output folder layout::
     results.csv            one row per finished run (see :mod:`cosim.sweep.table`)
     summary.md, summary.png
 
-Ctrl-C stops submitting, lets the runs in progress finish and records them; the next invocation resumes.
+Ctrl-C cancels the runs not yet handed to a worker, lets the others finish and records them; the next
+invocation resumes.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from .engines import make_engine
 from .errors import RunLost
 from .fmus import FmuSet, load_fmus
 from .resume import check_manifest
-from .sampling import RunSpec, nominal_values, sample_run
+from .sampling import nominal_values, sample_run
 from .scenario_toml import scenario_toml
 from .table import TABLE_NAME, ResultsTable, table_columns
 from .worker import RunTask, failed_row
@@ -63,30 +64,34 @@ def recipe(out_dir: Path, index: int, fmu_dir: Path | None = None) -> str:
     return shlex.join(command)
 
 
-def _write_run_files(out_dir: Path, campaign: Campaign, specs: list[RunSpec], fmu_dir: Path | None) -> list[str]:
-    """Each run's scenario file (rewritten only when missing or different); returns their texts."""
-    texts = []
-    (Path(out_dir) / RUNS_DIR).mkdir(parents=True, exist_ok=True)
-    for spec in specs:
-        header = (f"Run {spec.index} of campaign {campaign.name} (master seed {campaign.seed}); replay it with\n"
-                  f"  {recipe(out_dir, spec.index, fmu_dir)}")
-        text = scenario_toml(spec.scenario, header)
-        path = run_file(out_dir, spec.index)
-        if not path.is_file() or path.read_text() != text:
-            path.write_text(text)
-        texts.append(text)
-    return texts
+def build_tasks(campaign: Campaign, fmus: FmuSet, header: Callable[[int], str] | None = None) -> list[RunTask]:
+    """Every run's task, its scenario file text led by the comment ``header(index)``, after checking the
+    campaign against the FMUs."""
+    fmus.check(campaign)
+    nominals = nominal_values(campaign, fmus.default)
+    tasks = []
+    for index in range(campaign.runs):
+        spec = sample_run(campaign, index, nominals)
+        text = scenario_toml(spec.scenario, header(index) if header else "")
+        tasks.append(RunTask(index, text, spec.values, campaign.max_abs_angle))
+    return tasks
 
 
 def prepare(campaign: Campaign, out_dir: Path, fmus: FmuSet, fmu_dir: Path | None = None) -> list[RunTask]:
-    """Check the campaign against the FMUs and the folder, and write every run's scenario file."""
-    fmus.check(campaign)
-    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    """Check the campaign against the FMUs and the folder, and write every run's scenario file (rewritten
+    only when missing or different)."""
+    def header(index: int) -> str:
+        return (f"Run {index} of campaign {campaign.name} (master seed {campaign.seed}); replay it with\n"
+                f"  {recipe(out_dir, index, fmu_dir)}")
+
+    tasks = build_tasks(campaign, fmus, header)
+    Path(out_dir, RUNS_DIR).mkdir(parents=True, exist_ok=True)
     check_manifest(out_dir, campaign, fmus.bundle.digest)
-    nominals = nominal_values(campaign, fmus.default)
-    specs = [sample_run(campaign, i, nominals) for i in range(campaign.runs)]
-    texts = _write_run_files(out_dir, campaign, specs, fmu_dir)
-    return [RunTask(s.index, text, s.values, campaign.max_abs_angle) for s, text in zip(specs, texts, strict=True)]
+    for task in tasks:
+        path = run_file(out_dir, task.index)
+        if not path.is_file() or path.read_text() != task.scenario_toml:
+            path.write_text(task.scenario_toml)
+    return tasks
 
 
 def run_campaign(campaign: Campaign, out_dir: Path | None = None, fmu_dir: Path | None = None,
@@ -129,8 +134,8 @@ def _execute(tasks: list[RunTask], table: ResultsTable, outcome: CampaignOutcome
             row = engine.result(future)
         except RunLost as error:
             row = failed_row(task, str(error))
+        outcome.ran.append(task.index)  # first: a Ctrl-C from here on may lose this row, never write it twice
         table.append(row)
-        outcome.ran.append(task.index)
         failed += row["status"] == "failed"
         bar.set_postfix(failed=failed, refresh=False)
         bar.update(1)
@@ -143,7 +148,8 @@ def _execute(tasks: list[RunTask], table: ResultsTable, outcome: CampaignOutcome
         except KeyboardInterrupt:
             done = set(outcome.ran)
             running = [f for f, task in futures.items() if task.index not in done and not f.cancel()]
-            echo(f"\ninterrupted: recording the {len(running)} runs in progress (Ctrl-C again to stop now)")
+            echo(f"\ninterrupted: recording the {len(running)} runs already handed to workers "
+                 "(Ctrl-C again to stop now)")
             for future in engine.as_completed(running):
                 record(future, futures[future])
             raise

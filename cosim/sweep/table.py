@@ -54,39 +54,43 @@ def parse_cell(text: str) -> float | bool | None:
 
 
 def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    """The header and the complete rows of a table (a torn last line is left out)."""
+    """The header and the complete rows of a table, the first row of each run only (a torn last line is
+    left out)."""
     text = Path(path).read_text() if Path(path).is_file() else ""
-    text = text[: text.rfind("\n") + 1]
-    reader = csv.DictReader(io.StringIO(text))
-    rows = list(reader)
+    reader = csv.DictReader(io.StringIO(text[: text.rfind("\n") + 1]))
+    rows, seen = [], set()
+    for row in reader:
+        if row["index"] not in seen:
+            seen.add(row["index"])
+            rows.append(row)
     return list(reader.fieldnames or []), rows
 
 
 class ResultsTable:
-    """The open table of one output folder; only one process may hold it."""
+    """The open table of one output folder; only one process may hold it. Each row goes to the file in
+    one ``write`` call and is synced, so an interruption leaves it whole or absent."""
 
     def __init__(self, path: Path, columns: list[str]) -> None:
         self.path = Path(path)
         self.columns = columns
-        self.stream = open(self.path, "a+", newline="")
-        if fcntl is not None:
-            try:
-                fcntl.flock(self.stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                self.stream.close()
-                raise SweepError(f"{self.path}: another sweep is writing to this folder") from None
-        self.stream.seek(0)
-        text = self.stream.read()
-        if text and not text.endswith("\n"):
-            self.stream.truncate(text.rfind("\n") + 1)
-        found, self.rows = read_rows(self.path)
-        if found and found != columns:
-            self.stream.close()
-            raise SweepError(f"{self.path}: its columns are not this campaign's; use another --out folder")
-        self.writer = csv.DictWriter(self.stream, columns, extrasaction="ignore", lineterminator="\n")
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_APPEND, 0o644)
+        try:
+            if fcntl is not None:
+                try:
+                    fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    raise SweepError(f"{self.path}: another sweep is writing to this folder") from None
+            text = self.path.read_text()
+            if text and not text.endswith("\n"):
+                os.ftruncate(self.fd, text.rfind("\n") + 1)
+            found, self.rows = read_rows(self.path)
+            if found and found != columns:
+                raise SweepError(f"{self.path}: its columns are not this campaign's; use another --out folder")
+        except BaseException:
+            os.close(self.fd)
+            raise
         if not found:
-            self.writer.writeheader()
-            self._sync()
+            self._write(columns)
 
     def finished(self) -> set[int]:
         """Indices of the runs that have a row."""
@@ -94,15 +98,16 @@ class ResultsTable:
 
     def append(self, row: dict[str, Any]) -> None:
         """Write one run's row and sync it to disk."""
-        self.writer.writerow({name: format_cell(row.get(name)) for name in self.columns})
-        self._sync()
+        self._write([format_cell(row.get(name)) for name in self.columns])
 
-    def _sync(self) -> None:
-        self.stream.flush()
-        os.fsync(self.stream.fileno())
+    def _write(self, cells: list[str]) -> None:
+        line = io.StringIO()
+        csv.writer(line, lineterminator="\n").writerow(cells)
+        os.write(self.fd, line.getvalue().encode())
+        os.fsync(self.fd)
 
     def close(self) -> None:
-        self.stream.close()
+        os.close(self.fd)
 
     def __enter__(self) -> ResultsTable:
         return self

@@ -53,7 +53,7 @@ class _Slot(threading.local):
 _slot = _Slot()
 _open: list[Cosimulation] = []
 """Every live instance of this process, freed at exit (their extracted FMUs are temporary folders)."""
-_exit_hooks_pid: list[int] = []
+_exit_hooks_pids: set[int] = set()
 
 
 def _close_all() -> None:
@@ -64,13 +64,14 @@ def _close_all() -> None:
 def _close_at_exit() -> None:
     """Free this process's instances when it ends: atexit, and multiprocessing's finaliser for pool workers
     (they leave by os._exit). Registered per process: a forked child does not run its parent's."""
-    if os.getpid() not in _exit_hooks_pid:
-        _exit_hooks_pid.append(os.getpid())
+    if os.getpid() not in _exit_hooks_pids:
+        _exit_hooks_pids.add(os.getpid())
         atexit.register(_close_all)
         multiprocessing.util.Finalize(None, _close_all, exitpriority=10)
 
 
-def _drop() -> None:
+def release() -> None:
+    """Free this thread's FMU instances; its next run instantiates afresh."""
     if _slot.cosim is not None:
         _open.remove(_slot.cosim)
         _slot.cosim.close()
@@ -80,12 +81,12 @@ def _drop() -> None:
 def _cosimulation(fmu_dir: Path, reuse: bool) -> Cosimulation:
     """This thread's instances, reset if an earlier run used them, or new ones."""
     if _slot.cosim is not None and (not reuse or _slot.fmu_dir != fmu_dir):
-        _drop()
+        release()
     if _slot.cosim is not None and _slot.used:
         try:
             _slot.cosim.reset()
         except CosimError:
-            _drop()
+            release()
     if _slot.cosim is None:
         _close_at_exit()
         _slot.cosim, _slot.fmu_dir = Cosimulation(fmu_dir=fmu_dir), fmu_dir
@@ -129,13 +130,13 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
             row.update({f"claim_{claim.metric}": holds for claim, _, holds in claim_results(metrics)})
             row["meets_claims"] = meets_claims(metrics)
         if not reuse:
-            _drop()
+            release()
     except (CosimError, ConfigError) as error:
         reason = str(error)
-        _drop()
+        release()
     except Exception as error:  # noqa: BLE001 - a campaign records any failing run and goes on
         reason = f"{type(error).__name__}: {error}"
-        _drop()
+        release()
     row = failed_row(task, reason) if reason else {**row, "status": "ok", "reason": ""}
     row["seconds"] = time.perf_counter() - started
     return row
