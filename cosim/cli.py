@@ -69,9 +69,26 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.sweep:
+        from .sweep.bench import run_sweep_benchmark
+
+        return run_sweep_benchmark(args)
     from .bench import run_benchmark
 
     return run_benchmark(args)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep.campaign import load_campaign
+    from .sweep.runner import recipe, run_campaign
+
+    outcome = run_campaign(load_campaign(args.campaign), args.out, fmu_dir=args.fmu_dir, workers=args.workers,
+                           scheduler=args.scheduler, dask_local=args.dask_local, progress=not args.quiet)
+    print(f"{outcome.campaign.name}: {len(outcome.ran)} runs ran, {len(outcome.kept)} were finished already; "
+          f"results in {outcome.table}")
+    print(f"summary: {outcome.summary}")
+    print(f"replay any run alone, e.g. run 0: {recipe(outcome.out_dir, 0, args.fmu_dir)}")
+    return 0
 
 
 def cmd_env(args: argparse.Namespace) -> int:
@@ -154,7 +171,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.set_defaults(handler=cmd_bench)
+
+    p = sub.add_parser("sweep", help="a robustness campaign (built-in name or TOML path), resumable")
+    p.add_argument("campaign")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/sweeps/NAME)")
+    engine = p.add_mutually_exclusive_group()
+    engine.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    engine.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a running Dask scheduler")
+    engine.add_argument("--dask-local", type=int, default=None, metavar="N", help="a Dask LocalCluster of N workers")
+    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=cmd_sweep)
 
     p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
     p.set_defaults(handler=cmd_env)
