@@ -3,6 +3,8 @@ identity and divergence: everything of ``tras-cosim sweep`` that needs no co-sim
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import tomllib
 from dataclasses import replace
 from pathlib import Path
@@ -14,6 +16,7 @@ from cosim.cli import main
 from cosim.config_errors import ConfigError
 from cosim.scenario import parse_scenario
 from cosim.sweep.campaign import load_campaign, parse_campaign, with_runs
+from cosim.sweep.engines import make_engine
 from cosim.sweep.errors import SweepError
 from cosim.sweep.fmus import FmuSet, load_fmus
 from cosim.sweep.resume import check_manifest, first_difference
@@ -188,3 +191,18 @@ def test_divergence_names_the_first_bad_value() -> None:
     assert divergence(columns, data[:3], np.pi) == ("diverged: |plant.phi| = 4 rad exceeds max_abs_angle = "
                                                     "3.142 rad at t = 0.2 s")
     assert divergence(columns, data, np.pi) == "diverged: plant.phi is inf at t = 0.3 s"
+
+
+def test_without_dask_a_dask_engine_is_one_clear_line(fmus: FmuSet, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed now raises ImportError
+    with pytest.raises(SweepError, match=r"^the Dask engines need dask\[distributed\]: pip install "
+                                         r"'tras-cosim\[cluster\]'$"):
+        make_engine(fmus, dask_local=2)
+    with pytest.raises(SweepError, match="--workers must be at least 1, got 0"):
+        make_engine(fmus, workers=0)
+
+
+def test_the_local_engine_does_not_import_dask() -> None:
+    code = ("import sys, cosim.cli, cosim.sweep.runner, cosim.sweep.report, cosim.sweep.bench; "
+            "sys.exit(any(m.split('.')[0] in ('dask', 'distributed') for m in sys.modules))")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
