@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from fmu_controller.controller import ControllerCore
+from fmu_controller.controller import ControllerCore, sample_times
 from fmu_controller.slave import ControllerSlave
 from fmu_plant.plant import PlantCore
 from fmu_plant.slave import PlantSlave
@@ -42,7 +42,6 @@ def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
         setattr(plant, name, signal.value_at(t0))
     plant.reset_thrust_to_inputs()
     controller = ControllerCore(controller_config, plant.phi_m, plant.psi_m)
-    samples = round(h / controller_config.T_s)
     columns = (["time"] + [f"controller.{n}" for n in ControllerCore.OUTPUTS]
                + [f"plant.{n}" for n in PlantSlave.OUTPUTS])
     data = np.empty((scenario.steps + 1, len(columns)))
@@ -55,8 +54,8 @@ def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
     for k in range(scenario.steps):
         t = t0 + k * h
         phi_m, psi_m = plant.phi_m, plant.psi_m
-        for i in range(samples):
-            controller.sample(t + i * controller_config.T_s, phi_m, psi_m)
+        for sample_time in sample_times(t0, t, h, controller_config.T_s):
+            controller.sample(sample_time, phi_m, psi_m)
         plant.u_main, plant.u_tail = controller.u_main, controller.u_tail
         for name, signal in signals:
             setattr(plant, name, signal.value_at(t))

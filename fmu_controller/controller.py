@@ -127,6 +127,25 @@ class ControllerConfig:
         return found
 
 
+STEP_TOLERANCE = 1e-9
+"""Relative tolerance on a communication step being a whole number of samples."""
+
+
+def sample_times(start_time: float, current_time: float, step_size: float, T_s: float) -> list[float]:
+    """The sample instants (s) inside the communication step [current_time, current_time + step_size].
+
+    The samples lie on the experiment's grid start_time + k T_s, k counted from the start: a host that
+    adds up its clock step by step (and so drifts by rounding) still gets the same instants. A step that
+    is not a whole number of samples raises ValueError with a message naming T_s.
+    """
+    n = round(step_size / T_s)
+    if n < 1 or abs(step_size - n * T_s) > STEP_TOLERANCE * step_size:
+        raise ValueError(f"communicationStepSize = {step_size!r} s is not an integer multiple of the "
+                         f"sample time T_s = {T_s!r} s")
+    k = round((current_time - start_time) / T_s)
+    return [start_time + (k + i) * T_s for i in range(n)]
+
+
 class ControllerCore:
     """State and sampling of one controller; see the module docstring for the order within a sample.
 

@@ -18,13 +18,10 @@ from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, out
 from fmu_plant.parameters import TrasParameters
 from fmu_plant.slave import PHYSICAL_PARAMETERS
 
-from .controller import MAX_MOVES, ControllerConfig, ControllerCore
+from .controller import MAX_MOVES, ControllerConfig, ControllerCore, sample_times
 from .reference import FIELDS, Move
 
 _C = ControllerConfig()
-STEP_TOLERANCE = 1e-9
-"""Relative tolerance on a communication step being an integer multiple of T_s."""
-
 REFERENCE_INPUTS = ("phi_ref_in", "dphi_ref_in", "ddphi_ref_in", "psi_ref_in", "dpsi_ref_in", "ddpsi_ref_in")
 """The optional reference inputs, in the order ControllerCore.sample takes them."""
 
@@ -136,6 +133,8 @@ class ControllerSlave(DeclaredSlave):
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_C.T_s)
     OUTPUTS = ControllerCore.OUTPUTS
+    start_time = 0.0
+    """Start of the experiment (s), from fmi2SetupExperiment: the origin of the sample grid."""
 
     def config(self) -> ControllerConfig:
         """The controller configuration from the present parameter values."""
@@ -146,6 +145,10 @@ class ControllerSlave(DeclaredSlave):
             Move(*(float(getattr(self, f"{axis}_move{i}_{field}")) for field in FIELDS))
             for i in range(1, MAX_MOVES + 1)) for axis in _AXIS_NAMES}
         return ControllerConfig(parameters=parameters, **scalars, **moves)
+
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        self.start_time = float(start_time)
 
     def configure(self) -> list[str]:
         config = self.config()
@@ -158,16 +161,15 @@ class ControllerSlave(DeclaredSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         core = self.core
-        T_s = core.config.T_s
-        n = round(step_size / T_s)
-        if n < 1 or abs(step_size - n * T_s) > STEP_TOLERANCE * step_size:
-            raise SlaveFailure(f"communicationStepSize = {step_size!r} s is not an integer multiple of the "
-                               f"sample time T_s = {T_s!r} s")
+        try:
+            times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
+        except ValueError as error:
+            raise SlaveFailure(str(error)) from None
         reference = None
         if self.use_reference_inputs:
             reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)
         phi_m, psi_m = self.phi_m, self.psi_m
-        for i in range(n):
-            core.sample(current_time + i * T_s, phi_m, psi_m, reference)
+        for t in times:
+            core.sample(t, phi_m, psi_m, reference)
         for message in core.drain_warnings():
             self.log(message, Fmi2Status.warning)

@@ -322,3 +322,17 @@ def test_snapshot_round_trip_through_json_continues_bit_identically() -> None:
     fresh = ControllerCore(config, 0.0, 0.0)
     fresh.restore(json.loads(saved))
     assert run(fresh, 1000, 2000) == first
+
+
+def test_sample_instants_stay_on_the_grid_under_a_summed_host_clock() -> None:
+    """ECOS adds its steps up (t += 1 ms); the samples still fall on start + k T_s, as fmpy's k * h does."""
+    from fmu_controller.controller import sample_times
+
+    summed = 0.0
+    for k in range(60000):
+        assert sample_times(0.0, summed, 1e-3, 1e-3) == [k * 1e-3]
+        summed += 1e-3
+    assert summed != 60.0  # the host clock really drifted
+    assert sample_times(0.5, 0.5 + 3e-3, 4e-3, 1e-3) == [0.5 + k * 1e-3 for k in range(3, 7)]
+    with pytest.raises(ValueError, match=r"T_s = 0\.001 s"):
+        sample_times(0.0, 0.0, 1.5e-3, 1e-3)

@@ -26,10 +26,6 @@ from cosim.scenario import load_scenario
 from cosim.ssp import write_ssp
 
 STOP = 20.0
-ECOS_CLOCK = pytest.mark.xfail(strict=True, reason=(
-    "ECOS adds its steps up (t += 1 ms; 1.5e-12 s off at 20 s) and the controller evaluates its references "
-    "at the host's time: 3.3e-9 rad at 20 s, 5.6e-8 rad at 60 s. Bit-identical once the controller snaps "
-    "the communication point to its sample grid (round(t / T_s) * T_s); then delete this marker."))
 
 
 def needs(tool: str) -> None:
@@ -86,12 +82,10 @@ def test_libcosim_matches_the_master(libcosim: ToolRun, reference: ToolRun) -> N
     assert max(found.values()) < 1e-11
 
 
-@ECOS_CLOCK
 def test_ecos_matches_the_master(ecos: ToolRun, reference: ToolRun) -> None:
     within_tolerance(ecos, reference)
 
 
-@ECOS_CLOCK
 def test_ecos_cli_matches_the_master(ecos_cli: ToolRun, reference: ToolRun) -> None:
     within_tolerance(ecos_cli, reference)
 
