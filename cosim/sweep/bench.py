@@ -1,16 +1,21 @@
 """``tras-cosim bench --sweep``: campaign throughput with 1 and 2 local workers, measured side by side.
 
-It runs the first ``RUNS`` runs of ``robust-200`` shortened to ``STOP_TIME`` (the full 60 s would make the
-benchmark take several minutes), first in this process to compare reusing the FMU instances (fmi2Reset)
-with instantiating them for every run, then on the local process pool with 1 and with 2 workers, in
-``--repeat`` interleaved rounds keeping the best of each. Pool timings run from starting the pool to the
-last row, so they include the workers' start-up, as a user's campaign does.
+First, in this process: instantiating and freeing the FMU pair against fmi2Reset, and runs of
+``robust-200`` shortened to ``IN_PROCESS_STOP_TIME`` reusing the instances or instantiating them per run.
+Then the first ``RUNS`` runs, shortened to ``STOP_TIME`` (the full 60 s would make the benchmark take
+several minutes), on the local process pool with 1 and with 2 workers, in ``--repeat`` rounds. Each pool
+is started and every worker warmed with one run first (that start-up, a few seconds once per campaign, is
+printed beside the rate), so the rates are the steady throughput that decides how long a campaign of
+hundreds of runs takes. The efficiency is the median over the rounds of rate(2) / (2 rate(1)), each
+round timing both pools back to back in alternating order: this machine's speed drifts by some 25 % over
+tens of seconds, so only measurements taken close together compare.
 """
 
 from __future__ import annotations
 
 import argparse
 import resource
+import statistics
 import time
 
 from ..master import Cosimulation
@@ -25,8 +30,10 @@ RUNS = 12
 STOP_TIME = 20.0
 """s: the shortened scenario (the controller is active from 5 s, both axes move)."""
 LIFECYCLE_COUNT = 20
-IN_PROCESS_RUNS = 5
+IN_PROCESS_RUNS = 11
 """The first of them is untimed (it instantiates in either mode)."""
+IN_PROCESS_STOP_TIME = 6.0
+"""s: short runs, so the fixed per-run cost of instantiating stands out of the machine's timing noise."""
 TARGET_EFFICIENCY = 0.85
 
 
@@ -64,18 +71,24 @@ def time_lifecycle(fmus: FmuSet, count: int = LIFECYCLE_COUNT) -> tuple[float, f
     return instantiate, reset
 
 
-def time_pool(tasks: list[RunTask], fmus: FmuSet, workers: int) -> float:
-    """Wall seconds for all ``tasks`` on a fresh local pool of ``workers``, start-up included."""
+def _run_all(engine: LocalEngine, tasks: list[RunTask]) -> None:
+    futures = [engine.submit(task) for task in tasks]
+    failed = [row for row in map(engine.result, engine.as_completed(futures)) if row["status"] != "ok"]
+    if failed:
+        raise RuntimeError(f"benchmark run {failed[0]['index']} failed: {failed[0]['reason']}")
+
+
+def time_pool(tasks: list[RunTask], fmus: FmuSet, workers: int) -> tuple[float, float]:
+    """Seconds to start a local pool of ``workers`` and warm each with one run, then seconds for ``tasks``."""
     started = time.perf_counter()
     engine = LocalEngine(fmus, workers)
     try:
-        futures = [engine.submit(task) for task in tasks]
-        failed = [row for row in map(engine.result, engine.as_completed(futures)) if row["status"] != "ok"]
+        _run_all(engine, tasks[:workers])
+        warm = time.perf_counter()
+        _run_all(engine, tasks)
+        return warm - started, time.perf_counter() - warm
     finally:
         engine.close()
-    if failed:
-        raise RuntimeError(f"benchmark run {failed[0]['index']} failed: {failed[0]['reason']}")
-    return time.perf_counter() - started
 
 
 def run_sweep_benchmark(args: argparse.Namespace) -> int:
@@ -85,24 +98,29 @@ def run_sweep_benchmark(args: argparse.Namespace) -> int:
     tasks = build_tasks(campaign, fmus)
     rounds = max(1, args.repeat)
     print(f"sweep benchmark: the first {RUNS} runs of {CAMPAIGN}, shortened to {STOP_TIME:g} s of the 60 s "
-          f"scenario; {rounds} round(s), best kept; {available_cores()} cores")
+          f"scenario; {rounds} round(s); {available_cores()} cores")
     instantiate, reset = min(time_lifecycle(fmus) for _ in range(rounds))
     print(f"  FMU pair: instantiate + free {1000.0 * instantiate:.1f} ms, fmi2Reset {1000.0 * reset:.1f} ms")
-    sample = tasks[:IN_PROCESS_RUNS]
+    sample = build_tasks(with_runs(campaign, IN_PROCESS_RUNS, IN_PROCESS_STOP_TIME), fmus)
     reuse, reuse_mem = min(time_in_process(sample, fmus, reuse=True) for _ in range(rounds))
     fresh, fresh_mem = min(time_in_process(sample, fmus, reuse=False) for _ in range(rounds))
-    print(f"  one process, {len(sample) - 1} runs: reuse with fmi2Reset {reuse:.3f} s/run, re-instantiate "
-          f"{fresh:.3f} s/run ({fresh - reuse:+.3f} s/run, {100.0 * (fresh / reuse - 1.0):+.1f} %); peak memory "
-          f"growth {reuse_mem:.1f} MiB reusing, {fresh_mem:.1f} MiB re-instantiating")
-    best = {1: float("inf"), 2: float("inf")}
-    for _ in range(rounds):
-        for workers in best:
-            best[workers] = min(best[workers], time_pool(tasks, fmus, workers))
-    rate = {workers: 60.0 * RUNS / seconds for workers, seconds in best.items()}
-    efficiency = rate[2] / (2.0 * rate[1])
+    print(f"  one process, {len(sample) - 1} runs of {IN_PROCESS_STOP_TIME:g} s: reuse with fmi2Reset "
+          f"{reuse:.3f} s/run, re-instantiate {fresh:.3f} s/run ({fresh - reuse:+.3f} s/run, "
+          f"{100.0 * (fresh / reuse - 1.0):+.1f} %); peak memory growth {reuse_mem:.1f} MiB reusing, "
+          f"{fresh_mem:.1f} MiB re-instantiating")
+    startup, best, paired = {}, {1: float("inf"), 2: float("inf")}, []
+    for round_ in range(rounds):
+        measured = {}
+        for workers in (1, 2) if round_ % 2 == 0 else (2, 1):  # alternate, so drift does not favour one
+            startup[workers], measured[workers] = time_pool(tasks, fmus, workers)
+            best[workers] = min(best[workers], measured[workers])
+        paired.append(measured[1] / (2.0 * measured[2]))
     for workers, seconds in best.items():
-        print(f"  {workers} worker{'s' * (workers > 1)}: {RUNS} runs in {seconds:.1f} s = {rate[workers]:.1f} runs/min")
+        print(f"  {workers} worker{'s' * (workers > 1)}: {RUNS} runs in {seconds:.1f} s = {60.0 * RUNS / seconds:.1f} "
+              f"runs/min (best round; {startup[workers]:.1f} s to start the pool and warm each worker with one run)")
+    efficiency = statistics.median(paired)
     verdict = "meets" if efficiency >= TARGET_EFFICIENCY else "misses"
     print(f"  scaling efficiency at 2 workers: {100.0 * efficiency:.1f} % ({verdict} the "
-          f"{100.0 * TARGET_EFFICIENCY:.0f} % target)")
+          f"{100.0 * TARGET_EFFICIENCY:.0f} % target), the median of the rounds' "
+          + ", ".join(f"{100.0 * e:.1f} %" for e in paired) + f"; from the best rates {50.0 * best[1] / best[2]:.1f} %")
     return 0
