@@ -14,12 +14,10 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import io
 import shutil
 import sys
 import tempfile
 import uuid
-import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,11 +25,11 @@ from xml.etree import ElementTree as ET
 
 from pythonfmu import FmuBuilder
 
+from .archive import read_zip, reproducible_zip
 from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, artifacts_dir
 from .units import UNIT_EXPONENTS
 
 ENTRY_DIR = Path(__file__).resolve().parent / "fmu_entry"
-ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
 
 
@@ -76,7 +74,7 @@ def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
         stage = Path(stage_dir)
         script, project_files = _stage(recipe, stage)
         raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
-        files = _read_zip(raw)
+        files = read_zip(raw)
     variables = recipe.slave().VARIABLES
     files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
     target = dest / recipe.file_name
@@ -113,11 +111,6 @@ def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: F
     finally:
         sys.path[:] = saved_path
         sys.modules.pop(module, None)
-
-
-def _read_zip(path: Path) -> dict[str, bytes]:
-    with zipfile.ZipFile(path) as archive:
-        return {info.filename: archive.read(info) for info in archive.infolist() if not info.is_dir()}
 
 
 def _format_number(value: float | int) -> str:
@@ -185,11 +178,4 @@ def _content_addressed(files: dict[str, bytes]) -> bytes:
     files = dict(files)
     files["modelDescription.xml"] = files["modelDescription.xml"].replace(
         f'guid="{GUID_PLACEHOLDER}"'.encode(), f'guid="{{{guid}}}"'.encode(), 1)
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name in sorted(files):
-            info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
-            archive.writestr(info, files[name])
-    return buffer.getvalue()
+    return reproducible_zip(files, executable=lambda name: name.startswith("binaries/"))

@@ -22,7 +22,6 @@ prefixes literally. The archive is reproducible: sorted entries and fixed time s
 
 from __future__ import annotations
 
-import io
 import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -38,8 +37,8 @@ from pyssp_standard.ssv import SSVElem
 from pyssp_standard.standard import ModelicaStandard
 from pyssp_standard.unit import BaseUnit, Unit, Units
 
+from .archive import reproducible_zip
 from .config_errors import ConfigError
-from .fmu_build import ZIP_DATE
 from .paths import artifacts_dir
 from .scenario import Scenario, load_scenario
 from .system import SystemDescription, load_system
@@ -242,15 +241,3 @@ def _parse_value(type_name: str, text: str) -> Any:
 def _serialise(root: etree._Element) -> bytes:
     etree.cleanup_namespaces(root, top_nsmap={p: NAMESPACES[p] for p in (root.nsmap or {})})
     return etree.tostring(root, pretty_print=True, encoding="UTF-8", xml_declaration=True)
-
-
-def reproducible_zip(files: dict[str, bytes]) -> bytes:
-    """A zip archive of ``files`` with sorted entries, fixed time stamps and permissions (rw-r--r--)."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name in sorted(files):
-            info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            archive.writestr(info, files[name])
-    return buffer.getvalue()
