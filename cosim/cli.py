@@ -130,6 +130,8 @@ def cmd_default(args: argparse.Namespace) -> int:
 
     for path in build_all():
         print(f"built {path}")
+    if cmd_validate(argparse.Namespace(dir=None)):
+        return 1
     folders = []
     for name in MAIN_SCENARIOS:
         scenario = load_scenario(name)
@@ -138,8 +140,10 @@ def cmd_default(args: argparse.Namespace) -> int:
         print(f"{name}: {result.steps} steps in {result.stepping_seconds:.2f} s, results in {out}")
         print(f"report: {write_report(out)}")
         folders.append(out)
-    print(f"summary: {write_summary(folders, DEFAULT_RESULTS / 'REPORT.md')}")
-    return 0
+    summary, all_met = write_summary(folders, DEFAULT_RESULTS / "REPORT.md")
+    print(f"summary: {summary} ({'every scenario meets' if all_met else 'NOT every scenario meets'} "
+          "the paper's claims)")
+    return 0 if all_met else 1
 
 
 def build_parser() -> argparse.ArgumentParser:

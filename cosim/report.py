@@ -145,21 +145,25 @@ def write_report(folder: Path) -> Path:
     return path
 
 
-def write_summary(folders: list[Path], path: Path) -> Path:
-    """One table over several results folders: each scenario against the paper's claims."""
+def write_summary(folders: list[Path], path: Path) -> tuple[Path, bool]:
+    """One table over several results folders: each scenario against the paper's claims.
+
+    Returns the file written and whether every scenario meets every claim."""
     lines = ["# tras-cosim: tracking errors against the paper's claims", "",
              "| Scenario | " + " | ".join(c.text for c, _, _ in claim_results(_dummy())) + " | All met |",
              "|---|" + "---|" * (len(claim_results(_dummy())) + 1)]
+    all_met = True
     for folder in folders:
         run = read_run(folder)
         results = claim_results(tracking_metrics(run.columns, run.data, run.t_on))
+        all_met &= all(h for _, _, h in results)
         cells = [f"{value:.4f} ({_verdict(holds)})" for _, value, holds in results]
         verdict = "yes" if all(h for _, _, h in results) else "**no**"
         link = f"[{run.meta['scenario']}]({Path(folder).name}/report.md)"
         lines.append(f"| {link} | " + " | ".join(cells) + f" | {verdict} |")
     lines += ["", "Values in rad. Definitions are in each scenario's report."]
     Path(path).write_text("\n".join(lines) + "\n")
-    return Path(path)
+    return Path(path), all_met
 
 
 def _dummy() -> dict[str, float]:

@@ -129,3 +129,16 @@ def test_an_unknown_start_value_is_named(fmus: Path) -> None:
     scenario = load_scenario("paper").with_start_values("plant", {"m_main": 0.3})
     with pytest.raises(ConfigError, match=r"start_values\.plant\.m_main"):
         run_scenario(scenario, fmu_dir=fmus)
+
+
+def test_the_readme_one_liner_builds_validates_runs_and_reports(tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("TRAS_COSIM_ARTIFACTS", str(tmp_path / "artifacts"))
+    monkeypatch.chdir(tmp_path)
+    assert main(["-q"]) == 0
+    assert {p.name for p in (tmp_path / "artifacts").iterdir()} >= {"TrasPlant.fmu", "TrasController.fmu",
+                                                                     "TrasClosedLoop.ssp"}
+    summary = (tmp_path / "results" / "REPORT.md").read_text()
+    assert summary.count("| yes |") == 2 and "**no**" not in summary
+    for scenario in ("paper", "robust"):
+        assert (tmp_path / "results" / scenario / "results.csv").stat().st_size > 1_000_000
