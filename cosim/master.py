@@ -23,7 +23,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .config_errors import ConfigError
-from .fmu_instance import FMI2_WARNING, STATUS_NAMES, FmuCallError, FmuInstance, RealPort
+from .fmu_instance import FMI2_WARNING, FmuCallError, FmuInstance, RealPort
 from .paths import artifacts_dir
 from .scenario import Scenario
 from .system import SYSTEM_FILE, SystemDescription, load_system
@@ -171,10 +171,13 @@ class Cosimulation:
         except FmuCallError as error:
             raise CosimError(str(error)) from None
 
-    def _check(self, node: _Node, status: int, call: str, t: float) -> None:
-        if status > FMI2_WARNING:
-            reason = node.instance.last_problem() or "no message logged"
-            raise CosimError(f"{node.name}: {call} returned {STATUS_NAMES[status]} at t = {t:.6g} s: {reason}")
+    @staticmethod
+    def _check(node: _Node, status: int, call: str, t: float) -> None:
+        if status > FMI2_WARNING:  # the only test on the hot path; the message is FmuInstance's
+            try:
+                node.instance.check(status, call, t)
+            except FmuCallError as error:
+                raise CosimError(str(error)) from None
 
     # --- stepping ---------------------------------------------------------------------------------------
     def run(self, scenario: Scenario, out_dir: Path | None = None, progress: bool = False,
