@@ -19,13 +19,12 @@ Keys (all optional but ``stop_time``)::
 from __future__ import annotations
 
 import bisect
-import math
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .config_errors import ConfigError
+from .config_errors import ConfigError, finite_number
 from .system import Endpoint
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -77,10 +76,7 @@ def _number(data: dict, key: str, where: str, default: float | None = None) -> f
         if default is None:
             raise ConfigError(f"{where}: missing key {key!r}")
         return default
-    value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where}: key {key!r} must be a finite number, got {value!r}")
-    return float(value)
+    return finite_number(data[key], key, where)
 
 
 def parse_scenario(data: dict[str, Any], where: str, default_name: str) -> Scenario:
@@ -117,9 +113,9 @@ def parse_scenario(data: dict[str, Any], where: str, default_name: str) -> Scena
         if not (isinstance(times, list) and isinstance(values, list) and times and len(times) == len(values)):
             raise ConfigError(f"{where}: key '{key}.times' and '{key}.values' must be lists of one length")
         for j, t in enumerate(times):
-            _number({"t": t}, "t", f"{where}: key '{key}.times[{j}]'")
+            finite_number(t, f"{key}.times[{j}]", where)
         for j, v in enumerate(values):
-            _number({"v": v}, "v", f"{where}: key '{key}.values[{j}]'")
+            finite_number(v, f"{key}.values[{j}]", where)
         if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ConfigError(f"{where}: key '{key}.times' must be increasing")
         signals.append(Signal(Endpoint.parse(entry["to"], f"{where}: key '{key}.to'"),

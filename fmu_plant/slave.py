@@ -81,12 +81,10 @@ class PlantSlave(DeclaredSlave):
     def config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
         parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
-        fields = {f.name for f in dataclasses.fields(PlantConfig)} - {"parameters", "rotors"}
-        values = {name: getattr(self, name) for name in fields}
-        values["encoder_counts"] = int(values["encoder_counts"])
-        values["noise_seed"] = int(values["noise_seed"])
-        return PlantConfig(parameters=parameters, **{k: v if isinstance(v, int) else float(v)
-                                                     for k, v in values.items()})
+        integers = {"encoder_counts", "noise_seed"}
+        reals = {f.name for f in dataclasses.fields(PlantConfig)} - {"parameters", "rotors"} - integers
+        return PlantConfig(parameters=parameters, **{name: int(getattr(self, name)) for name in integers},
+                           **{name: float(getattr(self, name)) for name in reals})
 
     def configure(self) -> list[str]:
         config = self.config()

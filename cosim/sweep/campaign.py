@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..config_errors import ConfigError
+from ..config_errors import ConfigError, finite_number
 from ..scenario import Scenario, load_scenario, parse_scenario, read_named_toml
 from ..system import Endpoint
 from .scenario_toml import scenario_data
@@ -114,12 +114,6 @@ class Campaign:
         return columns
 
 
-def _finite(value: Any, key: str, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"{where}: key {key!r} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def _table(value: Any, key: str, where: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ConfigError(f"{where}: key {key!r} must be a table")
@@ -129,7 +123,7 @@ def _table(value: Any, key: str, where: str) -> dict[str, Any]:
 def _quantity(value: Any, key: str, where: str, allow_relative: bool) -> Quantity:
     """A number, or ``{uniform = [low, high]}`` / ``{normal = [mean, std]}`` with ``relative``."""
     if not isinstance(value, dict):
-        return Quantity("fixed", _finite(value, key, where))
+        return Quantity("fixed", finite_number(value, key, where))
     allowed = {"uniform", "normal"} | ({"relative"} if allow_relative else set())
     unknown = set(value) - allowed
     if unknown:
@@ -141,7 +135,7 @@ def _quantity(value: Any, key: str, where: str, allow_relative: bool) -> Quantit
     pair = value[kind]
     if not (isinstance(pair, list) and len(pair) == 2):
         raise ConfigError(f"{where}: key '{key}.{kind}' must be a list of two numbers")
-    a, b = (_finite(v, f"{key}.{kind}", where) for v in pair)
+    a, b = (finite_number(v, f"{key}.{kind}", where) for v in pair)
     if kind == "uniform" and b < a:
         raise ConfigError(f"{where}: key '{key}.uniform' must be [low, high] with low <= high")
     if kind == "normal" and b < 0.0:
@@ -188,7 +182,7 @@ def parse_campaign(data: dict[str, Any], where: str, default_name: str, folder: 
     scenario = _base_scenario(data, where, folder)
     runs = _integer(data, "runs", where, 1)
     seed = _integer(data, "seed", where, 0)
-    max_abs_angle = _finite(data.get("max_abs_angle", DEFAULT_MAX_ABS_ANGLE), "max_abs_angle", where)
+    max_abs_angle = finite_number(data.get("max_abs_angle", DEFAULT_MAX_ABS_ANGLE), "max_abs_angle", where)
     if max_abs_angle <= 0.0:
         raise ConfigError(f"{where}: key 'max_abs_angle' must be positive, got {max_abs_angle!r}")
     parameters = []
