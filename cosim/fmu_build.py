@@ -53,7 +53,7 @@ class FmuRecipe:
 PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave",
                   (), variable_step_size=True)
 CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
-                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",), variable_step_size=False)
+                       "fmu_controller.slave.ControllerSlave", (), variable_step_size=False)
 RECIPES = (PLANT, CONTROLLER)
 
 

@@ -8,9 +8,10 @@ import math
 
 import numpy as np
 import pytest
+from ekf_reference import DenseExtendedKalmanFilter
 
 from fmu_controller.controller import ControllerConfig, ControllerCore
-from fmu_controller.ekf import ExtendedKalmanFilter
+from fmu_controller.ekf import ExtendedKalmanFilter, upper_triangle
 from fmu_controller.ismc import IntegralSlidingMode
 from fmu_controller.reference import AxisReference, Move, ReferenceGenerator
 from fmu_controller.thrust_map import ControllerThrustMaps, InverseThrustMap, resample
@@ -246,7 +247,8 @@ def _ekf_on_plant_data(encoder_counts: int, seconds: float) -> np.ndarray:
         ekf.predict(VENDOR_TABLES.tail.force_at(plant.u_tail), VENDOR_TABLES.main.force_at(plant.u_main))
         plant.advance(TS)
         if k % 97 == 0:
-            assert np.array_equal(ekf.P, ekf.P.T) and np.all(np.linalg.eigvalsh(ekf.P) > 0.0)
+            P = np.array(ekf.covariance())
+            assert np.array_equal(P, P.T) and np.all(np.linalg.eigvalsh(P) > 0.0)
     return np.array(rows)
 
 
@@ -287,7 +289,71 @@ def test_ekf_prediction_is_the_explicit_euler_step_of_the_model() -> None:
     Phi[0, 1] = Phi[2, 3] = TS
     Phi[1] += TS * np.array(rows[0])
     Phi[3] += TS * np.array(rows[1])
-    assert np.allclose(ekf.P, Phi @ np.diag([1e-6] * 6) @ Phi.T, rtol=1e-14, atol=0)
+    assert np.allclose(ekf.covariance(), Phi @ np.diag([1e-6] * 6) @ Phi.T, rtol=1e-14, atol=0)
+
+
+class _TwinFilters:
+    """The structured EKF driving a controller, with the dense numpy form fed the same inputs beside it;
+    every update compares the two."""
+
+    def __init__(self, structured: ExtendedKalmanFilter, config: ControllerConfig) -> None:
+        self.structured = structured
+        self.dense = DenseExtendedKalmanFilter(structured.model, structured.sample_time, config.q, config.r,
+                                               config.p0, structured.x)
+        self.worst = 0.0
+
+    @property
+    def x(self) -> list[float]:
+        return self.structured.x
+
+    def _compare(self) -> None:
+        P, dense = np.array(self.structured.covariance()), self.dense.P
+        assert np.array_equal(P, P.T) and np.all(np.linalg.eigvalsh(P) > 0.0)
+        scale = np.sqrt(np.outer(np.diag(dense), np.diag(dense)))  # |P_ik| <= sqrt(P_ii P_kk)
+        self.worst = max(self.worst, float(np.max(np.abs(P - dense) / scale)),
+                         float(np.max(np.abs(np.array(self.structured.x) - self.dense.x))))
+
+    def correct(self, phi_m: float, psi_m: float) -> list[float]:
+        self.dense.correct(phi_m, psi_m)
+        x = self.structured.correct(phi_m, psi_m)
+        self._compare()
+        return x
+
+    def predict(self, F_phi: float, F_psi: float) -> None:
+        self.dense.predict(F_phi, F_psi)
+        self.structured.predict(F_phi, F_psi)
+        self._compare()
+
+
+def test_structured_ekf_equals_the_dense_numpy_form_on_random_inputs() -> None:
+    rng = np.random.default_rng(13)
+    for trial in range(20):
+        names = ("q_z_phi", "r_phi", "r_psi", "p0_dphi")
+        config = ControllerConfig(**dict(zip(names, 10.0 ** rng.uniform(-9, -3, len(names)), strict=True)))
+        x0 = rng.normal(0.0, [1.0, 2.0, 0.5, 2.0, 0.02, 0.02])
+        twin = _TwinFilters(ExtendedKalmanFilter(MODEL, TS, config.q, config.r, config.p0, x0), config)
+        # A dense random covariance, so that every entry of the structured form is exercised.
+        G = rng.normal(size=(6, 6)) * np.sqrt(config.p0)
+        twin.structured.p = upper_triangle(G @ G.T + np.diag(config.p0))
+        twin.dense.P = np.array(twin.structured.covariance())
+        for _ in range(50):
+            twin.correct(*rng.normal([x0[0], x0[2]], 0.05))
+            twin.predict(*rng.uniform((-0.1, -0.05), (0.1, 0.4)))
+        assert twin.worst < 1e-11, trial  # round-off, amplified by the random P's condition
+
+
+def test_structured_ekf_equals_the_dense_numpy_form_in_the_closed_loop() -> None:
+    config = ControllerConfig(t_on=0.5, phi_moves=(Move(1.5, 0.6, 1.5),), psi_moves=(Move(1.0, 0.1, 1.5),))
+    plant = PlantCore(PlantConfig(tau_main=0.05, noise_std_phi=1e-3, noise_std_psi=1e-3))
+    plant.tau_dist_phi, plant.tau_dist_psi = TORQUES
+    core = ControllerCore(config, plant.phi_m, plant.psi_m)
+    core.ekf = twin = _TwinFilters(core.ekf, config)
+    for k in range(4000):
+        core.sample(k * TS, plant.phi_m, plant.psi_m)
+        plant.u_main, plant.u_tail = core.u_main, core.u_tail
+        plant.advance(TS)
+    assert plant.psi > 0.05 and plant.phi > 0.5  # the loop really moved the beam
+    assert twin.worst < 1e-12
 
 
 # --- core -------------------------------------------------------------------------------------------------

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from fmpy.util import read_csv, read_ref_opt_file
 from pythonfmu import deploy as pythonfmu_deploy
 
 from cosim.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check
-from cosim.fmu_build import CONTROLLER, RECIPES, build_all
+from cosim.fmu_build import RECIPES, build_all
 from cosim.paths import PROJECT_ROOT
 from cosim.ssp import SSP_NAME, write_ssp
 
@@ -123,5 +124,25 @@ def test_pythonfmu_deploy_reads_the_requirements(built: Path, recipe, monkeypatc
     assert listed == list(recipe.requirements)
 
 
-def test_the_controller_lists_numpy() -> None:
-    assert [r for r in CONTROLLER.requirements if r.startswith("numpy")] == ["numpy>=1.26"]
+NO_NUMPY_LOOP = """
+import sys
+sys.modules["numpy"] = None  # any import of numpy now fails
+from fmu_controller.controller import ControllerConfig, ControllerCore
+from fmu_plant.plant import PlantConfig, PlantCore
+plant = PlantCore(PlantConfig(noise_std_phi=1e-3))
+core = ControllerCore(ControllerConfig(t_on=0.0), plant.phi_m, plant.psi_m)
+for k in range(100):
+    core.sample(k * 1e-3, plant.phi_m, plant.psi_m)
+    plant.u_main, plant.u_tail = core.u_main, core.u_tail
+    plant.advance(1e-3)
+core.restore(core.snapshot())
+print(core.u_main != 0.0, plant.psi != plant.config.psi_0)
+"""
+
+
+def test_both_fmus_need_nothing_beyond_the_standard_library() -> None:
+    """No requirements, and the packages inside the FMUs run a closed loop with numpy unimportable (a C
+    host's embedded interpreter may have no site-packages)."""
+    assert all(recipe.requirements == () for recipe in RECIPES)
+    done = subprocess.run([sys.executable, "-c", NO_NUMPY_LOOP], cwd=PROJECT_ROOT, capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.split() == ["True", "True"], done.stderr
