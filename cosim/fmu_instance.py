@@ -2,12 +2,20 @@
 
 The hot path (per communication step) uses fmpy's low-level ctypes functions on preallocated arrays:
 see :class:`RealPort`. Everything else goes through fmpy's ordinary wrappers.
+
+Each instance extracts its FMU into a folder of its own under :data:`EXTRACT_ROOT` and holds an
+exclusive lock on ``<folder>.lock`` while it lives. :meth:`FmuInstance.close` removes both; a process that
+is killed cannot, but its locks die with it, so the next instance created on the machine removes every
+folder whose lock nobody holds. Extraction folders therefore never pile up, even under SIGKILL.
 """
 
 from __future__ import annotations
 
 import ctypes
+import fcntl
+import os
 import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -50,38 +58,95 @@ _libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
 _libc.free.argtypes = [ctypes.c_void_p]
 
 
+def extract_root() -> Path:
+    """The folder holding every extraction folder of this user: ``tras-cosim-<uid>`` in the temp folder."""
+    return Path(tempfile.gettempdir()) / f"tras-cosim-{os.getuid()}"
+
+
+def remove_stale_extractions(root: Path) -> list[Path]:
+    """Remove the extraction folders under ``root`` whose lock no live process holds; return them."""
+    removed = []
+    for lock_path in sorted(root.glob("*.lock")):
+        try:
+            fd = os.open(lock_path, os.O_RDWR)
+        except OSError:
+            continue  # removed meanwhile by its owner or another sweep
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue  # its owner is alive
+        folder = lock_path.with_suffix("")
+        shutil.rmtree(folder, ignore_errors=True)
+        lock_path.unlink(missing_ok=True)
+        os.close(fd)
+        removed.append(folder)
+    return removed
+
+
+class _Extraction:
+    """An FMU extracted into a fresh folder under :func:`extract_root`, locked while this object lives."""
+
+    def __init__(self, fmu: Path) -> None:
+        root = extract_root()
+        root.mkdir(mode=0o700, exist_ok=True)
+        remove_stale_extractions(root)
+        fd, lock_name = tempfile.mkstemp(prefix=f"{fmu.stem}-", suffix=".lock", dir=root)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        self.lock_fd, self.lock_path = fd, Path(lock_name)
+        self.folder = self.lock_path.with_suffix("")
+        try:
+            self.folder.mkdir(mode=0o700)
+            extract(str(fmu), unzipdir=str(self.folder))
+        except BaseException:
+            self.remove()
+            raise
+
+    def remove(self) -> None:
+        """Remove the folder, then the lock."""
+        shutil.rmtree(self.folder, ignore_errors=True)
+        self.lock_path.unlink(missing_ok=True)
+        if self.lock_fd >= 0:
+            os.close(self.lock_fd)
+            self.lock_fd = -1
+
+
 class FmuInstance:
     """An instantiated co-simulation FMU with name-based access and a captured log.
 
-    ``name`` is the instance name used in messages. The FMU is extracted to a temporary folder that
-    :meth:`close` removes.
+    ``name`` is the instance name used in messages. The FMU is extracted to a folder of its own (see the
+    module docstring) that :meth:`close` removes.
     """
 
     def __init__(self, path: Path, name: str, logging_on: bool = True) -> None:
         self.path = Path(path)
         self.name = name
         self.model_description = read_model_description(str(self.path))
-        self.unzip_dir = extract(str(self.path))
+        self._extraction = _Extraction(self.path)
+        self.unzip_dir = str(self._extraction.folder)
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages: list[LogMessage] = []
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_libc.calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_libc.free)
-        self.fmu = FMU2Slave(
-            guid=self.model_description.guid,
-            unzipDirectory=self.unzip_dir,
-            modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
         try:
-            self.fmu.instantiate(loggingOn=logging_on, callbacks=self._callbacks)
-        except Exception:  # noqa: BLE001 - fmpy raises a bare Exception; the FMU's log says why
-            shutil.rmtree(self.unzip_dir, ignore_errors=True)
-            reason = self.last_problem() or 'no message logged'
-            raise FmuCallError(f"{name}: fmi2Instantiate failed: {reason}") from None
+            self.fmu = FMU2Slave(
+                guid=self.model_description.guid,
+                unzipDirectory=self.unzip_dir,
+                modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
+            try:
+                self.fmu.instantiate(loggingOn=logging_on, callbacks=self._callbacks)
+            except Exception:  # noqa: BLE001 - fmpy raises a bare Exception; the FMU's log says why
+                reason = self.last_problem() or 'no message logged'
+                raise FmuCallError(f"{name}: fmi2Instantiate failed: {reason}") from None
+        except BaseException:
+            self._extraction.remove()
+            raise
         self.component = self.fmu.component
-        self._do_step = self.fmu.dll.fmi2DoStep
+        self.raw = RawCalls(self.fmu.dll, self.component)
 
     def _on_log(self, env: Any, instance: bytes, status: int, category: bytes, message: bytes) -> None:
         self.messages.append(LogMessage(int(status), (category or b"").decode(), (message or b"").decode()))
@@ -122,7 +187,7 @@ class FmuInstance:
 
     def do_step(self, time: float, step: float) -> int:
         """fmi2DoStep through the raw ctypes function; returns the FMI status."""
-        return self._do_step(self.component, time, step, fmi2True)
+        return self.raw.do_step(self.raw.component, ctypes.c_double(time), ctypes.c_double(step), fmi2True)
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
@@ -135,7 +200,7 @@ class FmuInstance:
         except Exception:  # noqa: BLE001 - an FMU that already failed may refuse to terminate
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        self._extraction.remove()
 
     # --- values by name -------------------------------------------------------------------------------------
     def variable(self, name: str) -> Any:
@@ -170,6 +235,22 @@ class FmuInstance:
         return RealPort(self, names)
 
 
+class RawCalls:
+    """fmi2DoStep, fmi2GetReal and fmi2SetReal as ctypes functions of their own without ``argtypes``.
+
+    fmpy declares ``argtypes`` on its functions, and ctypes then converts every argument on every call
+    (about 0.7 us a call, measured here). These are separate function objects of the same symbols, to be
+    called with ctypes objects only (the component as a ``c_void_p``, times as ``c_double``, counts as
+    ``c_size_t``, preallocated arrays) and Python ints (passed as C int, as fmi2Boolean is)."""
+
+    def __init__(self, dll: ctypes.CDLL, component: int) -> None:
+        self.component = ctypes.c_void_p(component)
+        self.do_step, self.get_real, self.set_real = (dll[name] for name in ("fmi2DoStep", "fmi2GetReal",
+                                                                            "fmi2SetReal"))
+        for function in (self.do_step, self.get_real, self.set_real):
+            function.argtypes, function.restype = None, ctypes.c_int
+
+
 class RealPort:
     """A fixed list of Real variables read or written in one raw ctypes call on preallocated arrays."""
 
@@ -182,13 +263,14 @@ class RealPort:
         self.size = len(names)
         self.refs = (fmi2ValueReference * self.size)(*(instance.variable(n).valueReference for n in names))
         self.values = (fmi2Real * self.size)()
-        self._get = instance.fmu.dll.fmi2GetReal
-        self._set = instance.fmu.dll.fmi2SetReal
+        self.count = ctypes.c_size_t(self.size)
 
     def read(self) -> int:
         """fmi2GetReal into :attr:`values`; returns the FMI status."""
-        return self._get(self.instance.component, self.refs, self.size, self.values)
+        raw = self.instance.raw
+        return raw.get_real(raw.component, self.refs, self.count, self.values)
 
     def write(self) -> int:
         """fmi2SetReal from :attr:`values`; returns the FMI status."""
-        return self._set(self.instance.component, self.refs, self.size, self.values)
+        raw = self.instance.raw
+        return raw.set_real(raw.component, self.refs, self.count, self.values)

@@ -11,13 +11,21 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
   variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message;
 - a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
   log message naming the variable and the value;
+- numbers that blow up inside a step (an ``ArithmeticError`` such as an overflow, a math function handed a
+  non-finite number, or a non-finite output) make it return fmi2Discard with a message that starts with
+  ``diverged:`` and ends with the step's time, the form the master reports as a divergence;
 - any other failure inside a step is logged with its reason and also returns fmi2Discard.
+
+Speed: ``get_real`` and ``set_real`` run on every step, so the attribute names of each list of value
+references a host uses are looked up once and kept (:class:`_Accessors`); ``publish`` and the input
+check read all their attributes in one C-level call each.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import attrgetter, itemgetter
 from typing import Any, ClassVar
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -87,6 +95,68 @@ class SlaveFailure(Exception):
     """A problem that the slave reports with fmi2Discard and a logged reason, not with fmi2Fatal."""
 
 
+DIVERGED = "diverged: "
+"""The start of the message of a step whose numbers blew up (the master reports it as a divergence)."""
+
+
+def _tuple_getter(getter: type, names: tuple[str, ...]) -> Any:
+    """``getter(*names)`` that returns a tuple even for a single name (attrgetter/itemgetter do not)."""
+    if len(names) == 1:
+        single = getter(names[0])
+        return lambda obj: (single(obj),)
+    return getter(*names)
+
+
+def _is_diverging(error: Exception) -> bool:
+    """An overflow or division by zero, or a math function handed an infinite or out-of-range number."""
+    return isinstance(error, ArithmeticError) or (isinstance(error, ValueError) and str(error) == "math domain error")
+
+
+class _Accessors:
+    """The attribute names behind each list of Real value references a host has used, looked up once.
+
+    ``get`` and ``set`` return None for a list with a reference that is not a Real of the slave, so that the
+    caller can let pythonfmu raise its own error. At most :attr:`LIMIT` lists are kept.
+    """
+
+    LIMIT = 256
+
+    def __init__(self, variables: tuple[Var, ...]) -> None:
+        self.real_names = tuple(v.name if v.type_name == "Real" else None for v in variables)
+        self.inputs = frozenset(v.name for v in variables if v.causality == "input")
+        self.getters: dict[tuple[int, ...], Any] = {}
+        self.input_setters: dict[tuple[int, ...], tuple[str, ...] | None] = {}
+
+    def _names(self, vrs: tuple[int, ...]) -> tuple[str, ...] | None:
+        names = self.real_names
+        found = tuple(names[vr] if 0 <= vr < len(names) else None for vr in vrs)
+        return None if None in found else found
+
+    def getter(self, vrs: tuple[int, ...]) -> Any:
+        """A function of the slave's ``__dict__`` giving the values of ``vrs`` as a tuple, or None."""
+        getter = self.getters.get(vrs)
+        if getter is None:
+            names = self._names(vrs)
+            if names is None or not names:
+                return None
+            getter = _tuple_getter(itemgetter, names)
+            if len(self.getters) < self.LIMIT:
+                self.getters[vrs] = getter
+        return getter
+
+    def input_names(self, vrs: tuple[int, ...]) -> tuple[str, ...] | None:
+        """The names of ``vrs`` if every one of them is an input (set without checks), else None."""
+        try:
+            return self.input_setters[vrs]
+        except KeyError:
+            names = self._names(vrs)
+            if names is not None and not self.inputs.issuperset(names):
+                names = None
+            if len(self.input_setters) < self.LIMIT:
+                self.input_setters[vrs] = names
+            return names
+
+
 class DeclaredSlave(Fmi2Slave):
     """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
 
@@ -118,9 +188,9 @@ class DeclaredSlave(Fmi2Slave):
                 nested=False,
             )
         self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
-        # Value reference -> attribute name of each Real (None for other types), for the fast accessors.
-        self.real_names = [v.name if v.type_name == "Real" else None for v in self.VARIABLES]
-        self.real_setters = [self.vars[vr].setter if name else None for vr, name in enumerate(self.real_names)]
+        self._accessors = _Accessors(self.VARIABLES)
+        self._read_inputs = _tuple_getter(itemgetter, self.input_names) if self.input_names else None
+        self._read_outputs = _tuple_getter(attrgetter, self.OUTPUTS)
 
     def _setter(self, var: Var):
         if var.causality == "input":
@@ -146,33 +216,34 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def publish(self) -> None:
-        """Copy the core's outputs to the output attributes."""
-        core, values = self.core, self.__dict__
-        for name in self.OUTPUTS:
-            values[name] = getattr(core, name)
+        """Copy the core's outputs to the output attributes; a SlaveFailure if one is not finite."""
+        values = self._read_outputs(self.core)
+        if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
+            for name, value in zip(self.OUTPUTS, values, strict=True):
+                if not math.isfinite(value):
+                    raise SlaveFailure(f"{DIVERGED}output {name} = {value!r}")
+        self.__dict__.update(zip(self.OUTPUTS, values, strict=True))
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
         self.in_initialization = True
 
     def get_real(self, vrs: list[int]) -> list[float]:
-        """pythonfmu's get_real without a getter call per variable: this runs twice per step."""
+        """pythonfmu's get_real, with the attribute names of ``vrs`` looked up once (it runs every step)."""
         if self.in_initialization:
             self._refresh_initial_outputs()
-        values, names = self.__dict__, self.real_names
-        try:
-            return [values[names[vr]] for vr in vrs]
-        except (KeyError, IndexError, TypeError):
-            return super().get_real(vrs)  # raises pythonfmu's own error for a bad reference
+        getter = self._accessors.getter(tuple(vrs))
+        if getter is None:
+            return super().get_real(vrs)  # converts, or raises pythonfmu's own error for a bad reference
+        return list(getter(self.__dict__))
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        """pythonfmu's set_real, with the setters looked up by value reference."""
-        setters = self.real_setters
-        try:
-            for vr, value in zip(vrs, values, strict=True):
-                setters[vr](value)
-        except (IndexError, TypeError):
-            super().set_real(vrs, values)  # raises pythonfmu's own error for a bad reference
+        """pythonfmu's set_real; a list of inputs only is set in one call (it runs every step)."""
+        names = self._accessors.input_names(tuple(vrs))
+        if names is None or len(values) != len(names):
+            super().set_real(vrs, values)  # parameters go through their setters; bad references raise there
+        else:
+            self.__dict__.update(zip(names, values, strict=True))
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
@@ -186,13 +257,13 @@ class DeclaredSlave(Fmi2Slave):
         self.in_initialization = False
         try:
             problems = self.configure()
+            if not problems:
+                self.publish()
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             problems = [f"initialisation failed: {type(error).__name__}: {error}"]
         if problems:
             self.failure = "invalid parameters: " + "; ".join(problems)
             self.log(self.failure, Fmi2Status.error)
-        else:
-            self.publish()
         self.initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
@@ -203,19 +274,27 @@ class DeclaredSlave(Fmi2Slave):
                 raise SlaveFailure("doStep called before exitInitializationMode")
             if not (math.isfinite(step_size) and step_size > 0.0):
                 raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
-            for name in self.input_names:
-                value = getattr(self, name)
-                if not math.isfinite(value):
-                    raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
+            if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
+                self._check_inputs(current_time)
             self.step(current_time, step_size)
             self.publish()
             return True
         except SlaveFailure as failure:
-            self.log(str(failure), Fmi2Status.error)
+            message = str(failure)
+            if message.startswith(DIVERGED):
+                message += f" at t = {current_time:.6g} s"
+            self.log(message, Fmi2Status.error)
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
-            self.log(f"doStep at t = {current_time:.6g} s failed: {type(error).__name__}: {error}",
-                     Fmi2Status.error)
+            what = DIVERGED if _is_diverging(error) else "doStep failed: "
+            self.log(f"{what}{type(error).__name__}: {error} at t = {current_time:.6g} s", Fmi2Status.error)
         return False
+
+    def _check_inputs(self, current_time: float) -> None:
+        """A SlaveFailure naming the first non-finite input (their sum may also overflow: then none is)."""
+        for name in self.input_names:
+            value = self.__dict__[name]
+            if not math.isfinite(value):
+                raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
 
     def _get_fmu_state(self) -> dict[str, Any]:
         state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
