@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from .config_errors import ConfigError
-from .master import CosimError
+from .master import CosimError, RunInterrupted
 
 DEFAULT_RESULTS = Path("results")
 MAIN_SCENARIOS = ("paper", "robust")
@@ -44,7 +44,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .master import run_scenario
+    from .master import RunInterrupted, run_scenario
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -52,7 +52,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         from dataclasses import replace
         scenario = replace(scenario, coupling=args.coupling)
     out = args.out or DEFAULT_RESULTS / scenario.name
-    result = run_scenario(scenario, out, fmu_dir=args.fmu_dir, progress=not args.quiet, keep=False)
+    try:
+        result = run_scenario(scenario, out, fmu_dir=args.fmu_dir, progress=not args.quiet, keep=False)
+    except RunInterrupted as stopped:
+        print(f"tras-cosim: {stopped}: the {stopped.result.steps} steps done are kept in {out}, "
+              "run.json marks the run as interrupted", file=sys.stderr)
+        return 130
     rtf = (scenario.stop_time - scenario.start_time) / result.stepping_seconds
     print(f"{scenario.name}: {result.steps} steps in {result.stepping_seconds:.2f} s "
           f"(real-time factor {rtf:.1f}), results in {out}")
@@ -210,6 +215,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
+    except RunInterrupted as error:
+        print(f"tras-cosim: {error}", file=sys.stderr)
+        return 130
     except (ConfigError, CosimError) as error:
         print(f"tras-cosim: error: {error}", file=sys.stderr)
         return 1

@@ -64,15 +64,12 @@ class RunResult:
     stepping_seconds: float
     status: str = "completed"
     reason: str = ""
+    end_time: float | None = None
+    """Time of the last whole row (s); None if there is none."""
 
     def column(self, name: str) -> np.ndarray:
         """One recorded column by name (``time``, ``plant.phi``, ...)."""
         return self.data[:, self.columns.index(name)]
-
-    @property
-    def end_time(self) -> float:
-        """Time of the last whole row (s), NaN if there is none."""
-        return float(self.data[-1, 0]) if self.data is not None and len(self.data) else math.nan
 
 
 class RunStopped(CosimError):
@@ -311,7 +308,8 @@ class Cosimulation:
                 finally:
                     stepping = time.perf_counter() - started
                 if interrupt.raised:
-                    stop = RunInterrupted(f"interrupted (Ctrl-C) at t = {self._time_of(recorder, scenario):.6g} s")
+                    at = scenario.start_time + max(recorder.rows - 1, 0) * scenario.step_size
+                    stop = RunInterrupted(f"interrupted (Ctrl-C) at t = {at:.6g} s")
         except OutputError as error:
             stop = RunOutputFailed(f"{error}; the {recorder.rows} whole rows before it are kept")
         except RunStopped as error:
@@ -323,16 +321,13 @@ class Cosimulation:
             if out_dir is not None:
                 self._write_messages_if_possible(out_dir / "messages.log")
         steps = max(recorder.rows - 1, 0)
-        result = RunResult(self.columns, recorder.kept(), csv_path, steps, stepping)
+        end_time = scenario.start_time + steps * scenario.step_size if recorder.rows else None
+        result = RunResult(self.columns, recorder.kept(), csv_path, steps, stepping, end_time=end_time)
         if stop is not None:
             result.status, result.reason = stop.status, str(stop)
             stop.result = result
             raise stop
         return result
-
-    @staticmethod
-    def _time_of(recorder: Recorder, scenario: Scenario) -> float:
-        return scenario.start_time + max(recorder.rows - 1, 0) * scenario.step_size
 
     def _write_messages_if_possible(self, path: Path) -> None:
         try:
@@ -443,9 +438,9 @@ class Cosimulation:
         """The one-line error for a call that failed in the loop: a divergence, or the FMU's own message."""
         node = self.nodes[stopped.position]
         reason = node.instance.last_problem()
-        if reason.startswith(DIVERGED):
-            return RunDiverged(f"{DIVERGED}{node.name}: {reason[len(DIVERGED):]} at t = {stopped.t:.6g} s")
         when = f" at t = {stopped.t:.6g} s"
+        if reason.startswith(DIVERGED):  # our FMUs end the message with the time; add it where it is missing
+            return RunDiverged(f"{DIVERGED}{node.name}: {reason[len(DIVERGED):]}{'' if ' at t = ' in reason else when}")
         return RunStopped(f"{node.name}: {stopped.call} returned {STATUS_NAMES[stopped.status]}{when}: "
                           f"{reason or 'no message logged'}")
 
@@ -492,13 +487,13 @@ def write_run_metadata(out_dir: Path, scenario: Scenario, result: RunResult, cos
 
     ``status`` is 'completed', or why the run stopped early ('interrupted', 'diverged', 'failed',
     'output failed') with ``reason`` and the time of its last whole row, ``end_time``."""
-    duration = result.end_time - scenario.start_time
+    simulated = result.steps * scenario.step_size
     meta = {
         "scenario": scenario.name, "coupling": scenario.coupling, "step_size": scenario.step_size,
         "start_time": scenario.start_time, "stop_time": scenario.stop_time, "status": result.status,
-        "reason": result.reason, "end_time": result.end_time if math.isfinite(result.end_time) else None,
-        "steps": result.steps, "stepping_seconds": result.stepping_seconds,
-        "real_time_factor": duration / result.stepping_seconds if result.stepping_seconds > 0 else None,
+        "reason": result.reason, "end_time": result.end_time, "steps": result.steps,
+        "stepping_seconds": result.stepping_seconds,
+        "real_time_factor": simulated / result.stepping_seconds if result.stepping_seconds > 0 else None,
         "fmus": {n.name: {"file": n.instance.path.name, "guid": n.instance.model_description.guid}
                  for n in cosim.nodes},
         "start_values": scenario.start_values,

@@ -97,14 +97,21 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
     meta = run.meta
     results = claim_results(metrics)
     all_met = all(holds for _, _, holds in results)
+    rtf = meta.get("real_time_factor")
     lines = [
         f"# Scenario `{meta['scenario']}`",
         "",
         f"{meta['steps']} communication steps of {meta['step_size'] * 1e3:g} ms, {meta['coupling']} coupling, "
-        f"controller on at t_on = {run.t_on:g} s. Stepping took {meta['stepping_seconds']:.2f} s "
-        f"(real-time factor {meta['real_time_factor']:.1f}).",
+        f"controller on at t_on = {run.t_on:g} s. Stepping took {meta['stepping_seconds']:.2f} s"
+        + (f" (real-time factor {rtf:.1f})." if rtf is not None else "."),
         "",
-        f"**Verdict: the paper's claims are {'all met' if all_met else 'NOT all met'}.**",
+    ]
+    if run.partial:
+        lines += [f"**Partial run ({run.status}): {meta.get('reason', '')}.** Everything below covers "
+                  f"t = {run['time'][0]:g} s to {run['time'][-1]:g} s of the scenario's {meta['stop_time']:g} s.", ""]
+    lines += [
+        f"**Verdict: the paper's claims are {'all met' if all_met else 'NOT all met'}"
+        f"{' on this part' if run.partial else ''}.**",
         "",
         "| Claim (Butt and Aschemann, Sec. 6) | Paper | Ours | Verdict |",
         "|---|---|---|---|",

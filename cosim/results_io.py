@@ -25,6 +25,16 @@ class RunData:
         return self.data[:, self.columns.index(name)]
 
     @property
+    def status(self) -> str:
+        """'completed', or why the run stopped early: 'interrupted', 'diverged', 'failed', 'output failed'."""
+        return str(self.meta.get("status", "completed"))
+
+    @property
+    def partial(self) -> bool:
+        """True for a run that stopped before its stop time: the rows cover only part of the scenario."""
+        return self.status != "completed"
+
+    @property
     def t_on(self) -> float:
         """The controller's activation time (s), as the FMU had it."""
         return float(self.meta["parameters"]["controller"]["t_on"])
@@ -48,4 +58,6 @@ def read_run(folder: Path) -> RunData:
     with open(csv_path) as stream:
         columns = [name.strip().strip('"') for name in stream.readline().strip().split(",")]
     data = np.loadtxt(csv_path, delimiter=",", skiprows=1, ndmin=2)
+    if data.shape[0] == 0:
+        raise ConfigError(f"{csv_path}: no rows (the run stopped before its first step)")
     return RunData(folder, columns, data, json.loads(meta_path.read_text()))
