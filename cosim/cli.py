@@ -181,6 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
+    p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")
     p.set_defaults(handler=cmd_bench)
 
     p = sub.add_parser("sweep", help="a robustness campaign (built-in name or TOML path), resumable")

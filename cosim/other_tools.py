@@ -58,6 +58,8 @@ class ToolRun:
     values: dict[str, np.ndarray]
     decimals: int | None = None
     """Decimal places the tool wrote its values with; None for full double precision."""
+    stepping_seconds: float | None = None
+    """Wall time of the stepping alone (s), reading the values included; None where it is not measured."""
 
     @property
     def time(self) -> np.ndarray:
@@ -127,9 +129,11 @@ def run_libcosim(ssp: Path, stop_time: float | None = None, names: tuple[str, ..
         references = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
         series[name] = (index, references[variable])
         observer.start_time_series(index, references[variable], CosimVariableType.REAL)
+    started = time.perf_counter()
     if not execution.step(steps):
         raise ToolError(f"libcosim: stepping failed at t = {execution.status().current_time * 1e-9:g} s: "
                         f"{get_last_error_message()}")
+    stepping = time.perf_counter() - started
     values = {}
     step_ns = round(experiment.step_size * 1e9)
     start_ns = round(experiment.start_time * 1e9)
@@ -144,7 +148,8 @@ def run_libcosim(ssp: Path, stop_time: float | None = None, names: tuple[str, ..
             raise ToolError(f"libcosim: {name} was not sampled at every step of {step_ns} ns")
         values[name] = np.array([*v0[:1], *samples])
     del observer, execution
-    return ToolRun("libcosim", experiment.start_time, experiment.step_size, np.arange(steps + 1), values)
+    return ToolRun("libcosim", experiment.start_time, experiment.step_size, np.arange(steps + 1), values,
+                   stepping_seconds=stepping)
 
 
 # --- ECOS in-process --------------------------------------------------------------------------------------
@@ -165,12 +170,14 @@ def run_ecos(ssp: Path, stop_time: float | None = None, names: tuple[str, ...] =
         try:
             if not simulation.init(experiment.start_time, _parameter_set(experiment)):
                 raise ToolError(f"ECOS: initialisation failed: {EcosLib.get_last_error()}")
+            started = time.perf_counter()
             for k in range(steps + 1):
                 if k:
                     t = simulation.step(1)
                     if not math.isclose(t, experiment.start_time + k * experiment.step_size, abs_tol=1e-9):
                         raise ToolError(f"ECOS: step {k} ended at t = {t!r} s")
                 data[k] = [simulation.get_real(identifier) for identifier in identifiers]
+            stepping = time.perf_counter() - started
             simulation.terminate()
         except ToolError:
             raise
@@ -179,7 +186,7 @@ def run_ecos(ssp: Path, stop_time: float | None = None, names: tuple[str, ...] =
         finally:
             simulation.free()
     return ToolRun("ECOS", experiment.start_time, experiment.step_size, np.arange(steps + 1),
-                   {name: data[:, i] for i, name in enumerate(names)})
+                   {name: data[:, i] for i, name in enumerate(names)}, stepping_seconds=stepping)
 
 
 @contextmanager
@@ -319,7 +326,7 @@ def run_master_jacobi(ssp: Path, stop_time: float | None = None, names: tuple[st
                     (Path(fmu_dir) / Path(entry).name).write_bytes(archive.read(entry))
         result = run_scenario(scenario, fmu_dir=Path(fmu_dir))
     return ToolRun("fmpy master (Jacobi)", scenario.start_time, scenario.step_size, np.arange(result.steps + 1),
-                   {name: result.column(name) for name in names})
+                   {name: result.column(name) for name in names}, stepping_seconds=result.stepping_seconds)
 
 
 def run_tool(tool: str, ssp: Path, stop_time: float | None = None) -> ToolRun:

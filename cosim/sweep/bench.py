@@ -98,16 +98,19 @@ def run_sweep_benchmark(args: argparse.Namespace) -> int:
     tasks = build_tasks(campaign, fmus)
     rounds = max(1, args.repeat)
     print(f"sweep benchmark: the first {RUNS} runs of {CAMPAIGN}, shortened to {STOP_TIME:g} s of the 60 s "
-          f"scenario; {rounds} round(s); {available_cores()} cores")
+          f"scenario; {rounds} round(s); {available_cores()} cores", flush=True)
     instantiate, reset = min(time_lifecycle(fmus) for _ in range(rounds))
-    print(f"  FMU pair: instantiate + free {1000.0 * instantiate:.1f} ms, fmi2Reset {1000.0 * reset:.1f} ms")
+    print(f"  FMU pair: instantiate + free {1000.0 * instantiate:.1f} ms, fmi2Reset {1000.0 * reset:.1f} ms",
+          flush=True)
+    print(f"  one process: {IN_PROCESS_RUNS} runs of {IN_PROCESS_STOP_TIME:g} s reusing the FMUs, then "
+          f"re-instantiating them, {rounds} round(s) each ...", flush=True)
     sample = build_tasks(with_runs(campaign, IN_PROCESS_RUNS, IN_PROCESS_STOP_TIME), fmus)
     reuse, reuse_mem = min(time_in_process(sample, fmus, reuse=True) for _ in range(rounds))
     fresh, fresh_mem = min(time_in_process(sample, fmus, reuse=False) for _ in range(rounds))
     print(f"  one process, {len(sample) - 1} runs of {IN_PROCESS_STOP_TIME:g} s: reuse with fmi2Reset "
           f"{reuse:.3f} s/run, re-instantiate {fresh:.3f} s/run ({fresh - reuse:+.3f} s/run, "
           f"{100.0 * (fresh / reuse - 1.0):+.1f} %); peak memory growth {reuse_mem:.1f} MiB reusing, "
-          f"{fresh_mem:.1f} MiB re-instantiating")
+          f"{fresh_mem:.1f} MiB re-instantiating", flush=True)
     startup, best, paired = {}, {1: float("inf"), 2: float("inf")}, []
     for round_ in range(rounds):
         measured = {}
@@ -115,6 +118,8 @@ def run_sweep_benchmark(args: argparse.Namespace) -> int:
             startup[workers], measured[workers] = time_pool(tasks, fmus, workers)
             best[workers] = min(best[workers], measured[workers])
         paired.append(measured[1] / (2.0 * measured[2]))
+        print(f"  round {round_ + 1}/{rounds}: {RUNS} runs in {measured[1]:.1f} s with 1 worker, "
+              f"{measured[2]:.1f} s with 2 workers: efficiency {100.0 * paired[-1]:.1f} %", flush=True)
     for workers, seconds in best.items():
         print(f"  {workers} worker{'s' * (workers > 1)}: {RUNS} runs in {seconds:.1f} s = {60.0 * RUNS / seconds:.1f} "
               f"runs/min (best round; {startup[workers]:.1f} s to start the pool and warm each worker with one run)")
