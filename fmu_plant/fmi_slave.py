@@ -16,9 +16,10 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
   ``diverged:`` and ends with the step's time, the form the master reports as a divergence;
 - any other failure inside a step is logged with its reason and also returns fmi2Discard.
 
-Speed: ``get_real`` and ``set_real`` run on every step, so the attribute names of each list of value
-references a host uses are looked up once and kept (:class:`_Accessors`); ``publish`` and the input
-check read all their attributes in one C-level call each.
+Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
+references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
+``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
+core and one slice copy, and reading every output is one list copy.
 """
 
 from __future__ import annotations
@@ -113,33 +114,48 @@ def _is_diverging(error: Exception) -> bool:
 
 
 class _Accessors:
-    """The attribute names behind each list of Real value references a host has used, looked up once.
+    """How to read and write each list of Real value references a host has used, worked out once.
 
-    ``get`` and ``set`` return None for a list with a reference that is not a Real of the slave, so that the
-    caller can let pythonfmu raise its own error. At most :attr:`LIMIT` lists are kept.
+    :meth:`getter` and :meth:`input_names` return None for a list with a reference that is not a Real of the
+    slave, so that the caller can let pythonfmu raise its own error. At most :attr:`LIMIT` lists are kept.
     """
 
     LIMIT = 256
 
-    def __init__(self, variables: tuple[Var, ...]) -> None:
+    def __init__(self, variables: tuple[Var, ...], outputs: tuple[str, ...]) -> None:
         self.real_names = tuple(v.name if v.type_name == "Real" else None for v in variables)
         self.inputs = frozenset(v.name for v in variables if v.causality == "input")
+        self.output_index = {name: i for i, name in enumerate(outputs)}
         self.getters: dict[tuple[int, ...], Any] = {}
         self.input_setters: dict[tuple[int, ...], tuple[str, ...] | None] = {}
 
     def _names(self, vrs: tuple[int, ...]) -> tuple[str, ...] | None:
         names = self.real_names
         found = tuple(names[vr] if 0 <= vr < len(names) else None for vr in vrs)
-        return None if None in found else found
+        return None if None in found or not found else found
+
+    def _new_getter(self, names: tuple[str, ...]) -> Any:
+        index = self.output_index
+        if all(name in index for name in names):
+            positions = tuple(index[name] for name in names)
+            if positions == tuple(range(len(index))):
+                return lambda slave: slave._published[:]  # every output, in order: what the master reads
+            pick = _tuple_getter(itemgetter, positions)
+            return lambda slave: list(pick(slave._published))
+        if not any(name in index for name in names):
+            pick = _tuple_getter(itemgetter, names)
+            return lambda slave: list(pick(slave.__dict__))
+        read = _tuple_getter(attrgetter, names)
+        return lambda slave: list(read(slave))
 
     def getter(self, vrs: tuple[int, ...]) -> Any:
-        """A function of the slave's ``__dict__`` giving the values of ``vrs`` as a tuple, or None."""
+        """A function of the slave giving the values of ``vrs`` as a new list, or None."""
         getter = self.getters.get(vrs)
         if getter is None:
             names = self._names(vrs)
-            if names is None or not names:
+            if names is None:
                 return None
-            getter = _tuple_getter(itemgetter, names)
+            getter = self._new_getter(names)
             if len(self.getters) < self.LIMIT:
                 self.getters[vrs] = getter
         return getter
@@ -157,6 +173,17 @@ class _Accessors:
             return names
 
 
+def _output_property(index: int, name: str) -> property:
+    """An output attribute kept in the slave's ``_published`` list, so that publishing is one slice copy."""
+    def get(slave: DeclaredSlave) -> float:
+        return slave._published[index]
+
+    def set_(slave: DeclaredSlave, value: float) -> None:
+        slave._published[index] = value
+
+    return property(get, set_, doc=f"Output {name}, as published at the end of the last step.")
+
+
 class DeclaredSlave(Fmi2Slave):
     """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
 
@@ -168,7 +195,14 @@ class DeclaredSlave(Fmi2Slave):
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
     OUTPUTS: ClassVar[tuple[str, ...]] = ()
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "OUTPUTS" in cls.__dict__:
+            for index, name in enumerate(cls.OUTPUTS):
+                setattr(cls, name, _output_property(index, name))
+
     def __init__(self, **kwargs: Any) -> None:
+        self._published = [0.0] * len(self.OUTPUTS)
         super().__init__(**kwargs)
         self.core: Any = None
         self.initialized = False
@@ -188,7 +222,7 @@ class DeclaredSlave(Fmi2Slave):
                 nested=False,
             )
         self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
-        self._accessors = _Accessors(self.VARIABLES)
+        self._accessors = _Accessors(self.VARIABLES, self.OUTPUTS)
         self._read_inputs = _tuple_getter(itemgetter, self.input_names) if self.input_names else None
         self._read_outputs = _tuple_getter(attrgetter, self.OUTPUTS)
 
@@ -222,7 +256,7 @@ class DeclaredSlave(Fmi2Slave):
             for name, value in zip(self.OUTPUTS, values, strict=True):
                 if not math.isfinite(value):
                     raise SlaveFailure(f"{DIVERGED}output {name} = {value!r}")
-        self.__dict__.update(zip(self.OUTPUTS, values, strict=True))
+        self._published[:] = values
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
@@ -235,7 +269,7 @@ class DeclaredSlave(Fmi2Slave):
         getter = self._accessors.getter(tuple(vrs))
         if getter is None:
             return super().get_real(vrs)  # converts, or raises pythonfmu's own error for a bad reference
-        return list(getter(self.__dict__))
+        return getter(self)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """pythonfmu's set_real; a list of inputs only is set in one call (it runs every step)."""
@@ -243,7 +277,7 @@ class DeclaredSlave(Fmi2Slave):
         if names is None or len(values) != len(names):
             super().set_real(vrs, values)  # parameters go through their setters; bad references raise there
         else:
-            self.__dict__.update(zip(names, values, strict=True))
+            self.__dict__.update(zip(names, values, strict=False))  # same lengths, checked above
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
