@@ -286,6 +286,8 @@ class Cosimulation:
         """Initialise and run ``scenario``; write ``results.csv`` and ``messages.log`` into ``out_dir`` if
         given. A run that ends early raises :class:`RunStopped` (a :class:`CosimError`) holding the result."""
         check_time_grid(scenario)
+        self._check_start_values(scenario)
+        self._prepare_ports(scenario)  # a malformed scenario is refused before any file is made
         csv_path = None
         if out_dir is not None:
             out_dir = Path(out_dir)
@@ -307,7 +309,7 @@ class Cosimulation:
                     self._step_all(scenario, recorder, interrupt, progress)
                 finally:
                     stepping = time.perf_counter() - started
-                if interrupt.raised:
+                if interrupt.raised and recorder.rows <= scenario.steps:  # not if the last step was done
                     at = scenario.start_time + max(recorder.rows - 1, 0) * scenario.step_size
                     stop = RunInterrupted(f"interrupted (Ctrl-C) at t = {at:.6g} s")
         except OutputError as error:
