@@ -20,10 +20,11 @@ import pytest
 import cosim.recording
 from cosim.cli import main
 from cosim.fmu_instance import FmuInstance, extract_root
-from cosim.master import Cosimulation, RunDiverged, _InterruptFlag, run_scenario
+from cosim.master import Cosimulation, RunDiverged, _InterruptFlag, run_scenario, signal_changes
 from cosim.paths import PROJECT_ROOT
 from cosim.recording import Recorder
-from cosim.scenario import load_scenario
+from cosim.scenario import Signal, load_scenario
+from cosim.system import Endpoint
 
 
 @pytest.fixture(scope="module")
@@ -226,3 +227,20 @@ def test_each_step_makes_three_fmi_calls_per_component_and_no_numpy_call(fmus: P
     assert calls == {f"{fmu}.{call}": steps for fmu in ("TrasController", "TrasPlant")
                      for call in ("do_step", "get_real", "set_real")}
     assert numpy_calls == [], numpy_calls[:5]
+
+
+@pytest.mark.parametrize(("start", "step", "steps"), [(0.0, 1e-3, 5000), (4.9, 1e-3, 3000), (-0.3, 0.02, 400)])
+def test_signal_schedule_equals_the_value_at_every_step(start: float, step: float, steps: int) -> None:
+    """The master writes a signal only where it changes: the values must be those of every step."""
+    rng = np.random.default_rng(11)
+    times = np.sort(np.concatenate([[start - 1.0], rng.uniform(start - 0.5, start + steps * step * 1.1, 40),
+                                    start + step * np.array([7, 7, 8, 11.0000000001, 2999.9999999999])]))
+    times = tuple(np.unique(times).tolist())
+    signal = Signal(Endpoint("plant", "tau_dist_phi"), times, tuple(rng.normal(size=len(times)).tolist()))
+    schedule = dict(signal_changes(signal, start, step, steps))
+    value, every_step = None, []
+    for k in range(steps):
+        value = schedule.get(k, value)
+        every_step.append(value)
+    assert every_step == [signal.value_at(start + k * step) for k in range(steps)]
+    assert 0 in schedule and all(0 <= k < steps for k in schedule)
