@@ -418,22 +418,24 @@ class Cosimulation:
                       base: int) -> None:
         """Steps k_first..k_end-1, every component on the outputs of the previous step."""
         t_arg, h_arg = ctypes.c_double(), ctypes.c_double(h)
+        setting = [entry[:7] for entry in plan if entry[2] is not None]
+        stepping = [(entry[0], entry[1], entry[7]) for entry in plan]
+        getting = [(entry[0], entry[1], *entry[8:]) for entry in plan]
         for k in range(k_first, k_end):
             t_arg.value = t = t0 + k * h
             row = k - base
-            for position, component, in_values, feeds, set_real, in_refs, n_in, _, _, _, _, _ in plan:
-                if in_values is not None:
-                    for index, source, source_index in feeds:
-                        in_values[index] = latest[source][source_index]
-                    if (status := set_real(component, in_refs, n_in, in_values)) > FMI2_WARNING:
-                        raise _Stop(position, status, "setReal", t, row)
-            for position, component, _, _, _, _, _, do_step, _, _, _, _ in plan:
+            for position, component, in_values, feeds, set_real, in_refs, n_in in setting:
+                for index, source, source_index in feeds:
+                    in_values[index] = latest[source][source_index]
+                if (status := set_real(component, in_refs, n_in, in_values)) > FMI2_WARNING:
+                    raise _Stop(position, status, "setReal", t, row)
+            for position, component, do_step in stepping:
                 if (status := do_step(component, t_arg, h_arg, fmi2True)) > FMI2_WARNING:
                     raise _Stop(position, status, "doStep", t, row)
-            for position, component, _, _, _, _, _, _, get_real, out_refs, n_out, views in plan:
+            for position, component, get_real, out_refs, n_out, views in getting:
                 if (status := get_real(component, out_refs, n_out, views[row])) > FMI2_WARNING:
                     raise _Stop(position, status, "getReal", t + h, row)
-            for position, *_, views in plan:
+            for position, _, _, _, _, views in getting:
                 latest[position] = views[row]
 
     def _stopped(self, stopped: _Stop) -> RunStopped:
