@@ -266,18 +266,22 @@ class DeclaredSlave(Fmi2Slave):
         """pythonfmu's get_real, with the attribute names of ``vrs`` looked up once (it runs every step)."""
         if self.in_initialization:
             self._refresh_initial_outputs()
-        getter = self._accessors.getter(tuple(vrs))
+        key = tuple(vrs)
+        getter = self._accessors.getters.get(key) or self._accessors.getter(key)
         if getter is None:
             return super().get_real(vrs)  # converts, or raises pythonfmu's own error for a bad reference
         return getter(self)
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        """pythonfmu's set_real; a list of inputs only is set in one call (it runs every step)."""
-        names = self._accessors.input_names(tuple(vrs))
+        """pythonfmu's set_real; a list of inputs only is set without a setter call each (it runs every step)."""
+        key = tuple(vrs)
+        names = self._accessors.input_setters.get(key) or self._accessors.input_names(key)
         if names is None or len(values) != len(names):
             super().set_real(vrs, values)  # parameters go through their setters; bad references raise there
         else:
-            self.__dict__.update(zip(names, values, strict=False))  # same lengths, checked above
+            attributes = self.__dict__
+            for name, value in zip(names, values, strict=False):  # same lengths, checked above
+                attributes[name] = value
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
