@@ -1,7 +1,7 @@
 """The closed loop without FMI: the plant and controller cores stepped in one plain Python loop.
 
 It reproduces the master's Gauss-Seidel coupling step by step (controller sample at t_k with the plant's
-encoder readings, then the plant over [t_k, t_k+1] with the fresh PWM), from the same start values, so a
+encoder and tachometer readings, then the plant over [t_k, t_k+1] with the fresh PWM), from the same start values, so a
 test can show that the FMI wrapping changes nothing.
 """
 
@@ -40,7 +40,7 @@ def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
     t0, h = scenario.start_time, scenario.step_size
     for name, signal in signals:
         setattr(plant, name, signal.value_at(t0))
-    plant.reset_thrust_to_inputs()
+    plant.reset_actuators_to_inputs()
     controller = ControllerCore(controller_config, plant.phi_m, plant.psi_m)
     columns = (["time"] + [f"controller.{n}" for n in ControllerCore.OUTPUTS]
                + [f"plant.{n}" for n in PlantSlave.OUTPUTS])
@@ -53,9 +53,9 @@ def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
     record(0, t0)
     for k in range(scenario.steps):
         t = t0 + k * h
-        phi_m, psi_m = plant.phi_m, plant.psi_m
+        measured = plant.phi_m, plant.psi_m, None, plant.omega_main, plant.omega_tail
         for sample_time in sample_times(t0, t, h, controller_config.T_s):
-            controller.sample(sample_time, phi_m, psi_m)
+            controller.sample(sample_time, *measured)
         plant.u_main, plant.u_tail = controller.u_main, controller.u_tail
         for name, signal in signals:
             setattr(plant, name, signal.value_at(t))

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-UNIT_EXPONENTS: dict[str, dict[str, int]] = {
+import math
+
+RPM = math.pi / 30.0
+"""rad/s per rpm."""
+
+UNIT_EXPONENTS: dict[str, dict[str, float]] = {
     "1": {},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
@@ -22,5 +27,8 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "(rad/s)2": {"rad": 2, "s": -2},
     "(N.m)2": {"kg": 2, "m": 4, "s": -4},
     "rad/s2/s": {"rad": 1, "s": -3},
+    "rpm": {"rad": 1, "s": -1, "factor": RPM},
+    "rpm/s": {"rad": 1, "s": -2, "factor": RPM},
 }
-"""Unit name to exponents of the FMI base units (kg, m, s, A, K, mol, cd, rad)."""
+"""Unit name to exponents of the FMI base units (kg, m, s, A, K, mol, cd, rad) and, where the unit is not
+coherent, its ``factor``: value in base units = factor * value (rpm = 2 pi / 60 rad/s)."""

@@ -13,6 +13,7 @@ from pathlib import Path
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 PARAMETERS_FILE = DATA_DIR / "parameters.toml"
+ROTORS_FILE = DATA_DIR / "rotors.toml"
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,24 @@ class ReferenceRanges:
 
 
 @dataclass(frozen=True)
+class RotorConstants:
+    """The vendor's rotor model (``data/rotors.toml``): speed gains K in rpm/s per unit PWM, reaction torques
+    k_react in N.m per unit PWM."""
+
+    K_main: float
+    K_tail: float
+    k_react_main: float
+    k_react_tail: float
+
+
+def load_rotor_constants(path: Path = ROTORS_FILE) -> RotorConstants:
+    """Read a rotor file laid out like the packaged ``rotors.toml``."""
+    with open(path, "rb") as stream:
+        rotors = tomllib.load(stream)["rotors"]
+    return RotorConstants(**{f.name: float(rotors[f.name]) for f in dataclasses.fields(RotorConstants)})
+
+
+@dataclass(frozen=True)
 class ParameterFile:
     """Everything in ``parameters.toml``."""
 
@@ -107,3 +126,5 @@ def load_parameter_file(path: Path = PARAMETERS_FILE) -> ParameterFile:
 
 DEFAULTS = load_parameter_file()
 """The packaged parameter set, loaded once at import."""
+ROTOR_DEFAULTS = load_rotor_constants()
+"""The packaged vendor rotor model, loaded once at import."""

@@ -1,7 +1,14 @@
-"""The TRAS plant without FMI: rotor lag, RK4 integration of :mod:`fmu_plant.tras_model`, and encoders.
+"""The TRAS plant without FMI: actuators, RK4 integration of :mod:`fmu_plant.tras_model`, and encoders.
 
 The plant holds its PWM and disturbance inputs over each call of :meth:`PlantCore.advance` and integrates
-with fixed RK4 substeps no longer than ``max_substep``.
+with fixed RK4 substeps no longer than ``max_substep``. The actuators are one of:
+
+- ``rotor_model = 0``, the paper's model: static thrust F_ss(u) from the vendor table, optionally behind a
+  first-order lag per rotor (``tau_main``, ``tau_tail``; 0 is static). The rotor speeds are reported as the
+  static speeds of the applied PWM.
+- ``rotor_model = 1``, the vendor's model (:mod:`fmu_plant.rotor`): each rotor's speed is a state,
+  dw/dt = K (u - u_ss(w)), the thrust is F(w), and the motors' reaction torques act on both axes.
+
 """
 
 from __future__ import annotations
@@ -11,9 +18,14 @@ import random
 from dataclasses import dataclass
 from typing import Any
 
-from .parameters import DEFAULTS, TrasParameters
+from .actuators import RotorActuators, ThrustActuators
+from .parameters import DEFAULTS, ROTOR_DEFAULTS, TrasParameters
 from .thrust import VENDOR_TABLES, RotorCharacteristics
 from .tras_model import TrasModel
+
+ROTOR_MODELS = {0: "the paper's static thrust (optionally lagged by tau_main, tau_tail)",
+                1: "the vendor's rotor speed dynamics with reaction torques"}
+"""The values of ``rotor_model`` and what each means."""
 
 
 @dataclass(frozen=True)
@@ -26,6 +38,11 @@ class PlantConfig:
     thrust_scale_tail: float = 1.0
     tau_main: float = 0.0
     tau_tail: float = 0.0
+    rotor_model: int = 0
+    K_main: float = ROTOR_DEFAULTS.K_main
+    K_tail: float = ROTOR_DEFAULTS.K_tail
+    k_react_main: float = ROTOR_DEFAULTS.k_react_main
+    k_react_tail: float = ROTOR_DEFAULTS.k_react_tail
     encoder_counts: int = DEFAULTS.encoder_counts
     noise_std_phi: float = 0.0
     noise_std_psi: float = 0.0
@@ -39,13 +56,23 @@ class PlantConfig:
     def problems(self) -> list[str]:
         """Impossible settings, each as 'name = value: reason'."""
         found = self.parameters.problems()
-        for name in ("thrust_scale_main", "thrust_scale_tail", "tau_main", "tau_tail",
-                     "noise_std_phi", "noise_std_psi", "phi_0", "dphi_0", "psi_0", "dpsi_0"):
+        for name in ("thrust_scale_main", "thrust_scale_tail", "tau_main", "tau_tail", "K_main", "K_tail",
+                     "k_react_main", "k_react_tail", "noise_std_phi", "noise_std_psi", "phi_0", "dphi_0", "psi_0",
+                     "dpsi_0"):
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
             elif name.startswith(("tau_", "noise_std", "thrust_scale")) and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
+            elif name.startswith("K_") and value <= 0.0:
+                found.append(f"{name} = {value!r}: must be positive")
+        if self.rotor_model not in ROTOR_MODELS:
+            found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
+                         + "; ".join(f"{k} ({v})" for k, v in ROTOR_MODELS.items()))
+        elif self.rotor_model == 1:
+            found += [f"{name} = {getattr(self, name)!r}: a first-order thrust lag belongs to rotor_model = 0; "
+                      "rotor_model = 1 has the rotors' speed dynamics (K_main, K_tail) instead"
+                      for name in ("tau_main", "tau_tail") if getattr(self, name) != 0.0]
         if not (math.isfinite(self.max_substep) and self.max_substep > 0.0):
             found.append(f"max_substep = {self.max_substep!r}: must be positive")
         if self.encoder_counts < 0:
@@ -53,21 +80,27 @@ class PlantConfig:
         return found
 
 
-def saturate(u: float) -> float:
-    """Clip a normalised PWM command to [-1, 1]."""
-    return -1.0 if u < -1.0 else 1.0 if u > 1.0 else u
-
-
 class PlantCore:
     """State and time stepping of one TRAS plant.
 
-    States: phi, dphi, psi, dpsi (rad, rad/s) and, with rotor lag, the thrusts F_phi, F_psi (N).
+    States: phi, dphi, psi, dpsi (rad, rad/s) and two actuator states (:mod:`fmu_plant.actuators`): the thrusts
+    F_phi, F_psi (N) with ``rotor_model = 0``, the rotor speeds omega_tail, omega_main (rpm) with 1.
     Inputs, held over each step: u_main, u_tail (PWM), tau_dist_phi, tau_dist_psi (N.m).
+    Outputs after each step: the encoder readings phi_m, psi_m (rad), the thrusts F_phi, F_psi (N) and the
+    rotor speeds omega_main, omega_tail (rpm).
     """
 
     def __init__(self, config: PlantConfig) -> None:
         self.config = config
         self.model = TrasModel(config.parameters)
+        if config.rotor_model == 1:
+            p = config.parameters
+            self.actuators: ThrustActuators | RotorActuators = RotorActuators(
+                config.rotors, config.thrust_scale_main, config.thrust_scale_tail, config.K_main, config.K_tail,
+                config.k_react_main, config.k_react_tail, p.l_t, p.l_m)
+        else:
+            self.actuators = ThrustActuators(config.rotors, config.thrust_scale_main, config.thrust_scale_tail,
+                                             config.tau_main, config.tau_tail)
         self.quantum = 2.0 * math.pi / config.encoder_counts if config.encoder_counts > 0 else 0.0
         self.rng = random.Random(config.noise_seed)
         self.u_main = 0.0
@@ -76,22 +109,18 @@ class PlantCore:
         self.tau_dist_psi = 0.0
         self.phi, self.dphi = config.phi_0, config.dphi_0
         self.psi, self.dpsi = config.psi_0, config.dpsi_0
-        self.F_phi = self.static_thrust_tail()
-        self.F_psi = self.static_thrust_main()
+        self.reset_actuators_to_inputs()
         self.phi_m, self.psi_m = self.measure()
 
-    def static_thrust_main(self) -> float:
-        """Steady-state main-rotor thrust for the held u_main (N)."""
-        return self.config.thrust_scale_main * self.config.rotors.main.force_at(saturate(self.u_main))
-
-    def static_thrust_tail(self) -> float:
-        """Steady-state tail-rotor thrust for the held u_tail (N)."""
-        return self.config.thrust_scale_tail * self.config.rotors.tail.force_at(saturate(self.u_tail))
-
-    def reset_thrust_to_inputs(self) -> None:
+    def reset_actuators_to_inputs(self) -> None:
         """Start the rotors in steady state for the present inputs (used at initialisation)."""
-        self.F_phi = self.static_thrust_tail()
-        self.F_psi = self.static_thrust_main()
+        self.actuator_tail, self.actuator_main = self.actuators.steady_state(self.u_main, self.u_tail)
+        self._publish_actuators()
+
+    def _publish_actuators(self) -> None:
+        a_tail, a_main = self.actuator_tail, self.actuator_main
+        self.F_phi, self.F_psi = self.actuators.thrusts(a_tail, a_main)
+        self.omega_main, self.omega_tail = self.actuators.speeds(self.u_main, self.u_tail, a_tail, a_main)
 
     def measure(self) -> tuple[float, float]:
         """Encoder readings (rad): true angle plus optional Gaussian noise, quantised to 2 pi / counts."""
@@ -109,47 +138,40 @@ class PlantCore:
         """Integrate over ``step`` seconds with the held inputs, then sample the encoders."""
         n = max(1, math.ceil(step / self.config.max_substep - 1e-9))
         h = step / n
-        Fs_phi, Fs_psi = self.static_thrust_tail(), self.static_thrust_main()
-        tau_tail, tau_main = self.config.tau_tail, self.config.tau_main
-        lag_phi, lag_psi = tau_tail > 0.0, tau_main > 0.0
-        if not lag_phi:
-            self.F_phi = Fs_phi
-        if not lag_psi:
-            self.F_psi = Fs_psi
+        stage, a0, a1 = self.actuators.hold(self.u_main, self.u_tail, self.actuator_tail, self.actuator_main)
         acc = self.model.accelerations
         zp, zq = self.tau_dist_phi, self.tau_dist_psi
-        x0, x1, x2, x3, f0, f1 = self.phi, self.dphi, self.psi, self.dpsi, self.F_phi, self.F_psi
+        x0, x1, x2, x3 = self.phi, self.dphi, self.psi, self.dpsi
+        hh = 0.5 * h
+        h6 = h / 6.0
         for _ in range(n):
-            # RK4 on [phi, dphi, psi, dpsi, F_phi, F_psi]; F is constant without lag.
-            a1, b1 = acc(x0, x1, x2, x3, f0, f1, zp, zq)
-            g1 = (Fs_phi - f0) / tau_tail if lag_phi else 0.0
-            k1 = (Fs_psi - f1) / tau_main if lag_psi else 0.0
-            hh = 0.5 * h
-            a2, b2 = acc(x0 + hh * x1, x1 + hh * a1, x2 + hh * x3, x3 + hh * b1, f0 + hh * g1, f1 + hh * k1, zp, zq)
-            g2 = (Fs_phi - (f0 + hh * g1)) / tau_tail if lag_phi else 0.0
-            k2 = (Fs_psi - (f1 + hh * k1)) / tau_main if lag_psi else 0.0
-            v1b, v3b = x1 + hh * a1, x3 + hh * b1
-            a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, f0 + hh * g2, f1 + hh * k2, zp, zq)
-            g3 = (Fs_phi - (f0 + hh * g2)) / tau_tail if lag_phi else 0.0
-            k3 = (Fs_psi - (f1 + hh * k2)) / tau_main if lag_psi else 0.0
+            # RK4 on [phi, dphi, psi, dpsi] and the actuator states a0 (tail), a1 (main).
+            F0, F1, r0, r1 = stage(a0, a1)
+            a1_, b1 = acc(x0, x1, x2, x3, F0, F1, zp, zq)
+            F0, F1, s0, s1 = stage(a0 + hh * r0, a1 + hh * r1)
+            a2, b2 = acc(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
+            v1b, v3b = x1 + hh * a1_, x3 + hh * b1
+            F0, F1, t0, t1 = stage(a0 + hh * s0, a1 + hh * s1)
+            a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
             v1c, v3c = x1 + hh * a2, x3 + hh * b2
-            a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, f0 + h * g3, f1 + h * k3, zp, zq)
-            g4 = (Fs_phi - (f0 + h * g3)) / tau_tail if lag_phi else 0.0
-            k4 = (Fs_psi - (f1 + h * k3)) / tau_main if lag_psi else 0.0
+            F0, F1, q0, q1 = stage(a0 + h * t0, a1 + h * t1)
+            a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
             v1d, v3d = x1 + h * a3, x3 + h * b3
-            h6 = h / 6.0
             x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
             x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
-            x1 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            x1 += h6 * (a1_ + 2.0 * a2 + 2.0 * a3 + a4)
             x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-            f0 += h6 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
-            f1 += h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self.phi, self.dphi, self.psi, self.dpsi, self.F_phi, self.F_psi = x0, x1, x2, x3, f0, f1
+            a0 += h6 * (r0 + 2.0 * s0 + 2.0 * t0 + q0)
+            a1 += h6 * (r1 + 2.0 * s1 + 2.0 * t1 + q1)
+        self.phi, self.dphi, self.psi, self.dpsi = x0, x1, x2, x3
+        self.actuator_tail, self.actuator_main = a0, a1
+        self._publish_actuators()
         self.phi_m, self.psi_m = self.measure()
 
     # --- state snapshot (JSON-safe) -------------------------------------------------------------------
     STATE_FIELDS = ("u_main", "u_tail", "tau_dist_phi", "tau_dist_psi", "phi", "dphi", "psi", "dpsi",
-                    "F_phi", "F_psi", "phi_m", "psi_m")
+                    "actuator_tail", "actuator_main", "F_phi", "F_psi", "omega_main", "omega_tail", "phi_m",
+                    "psi_m")
 
     def snapshot(self) -> dict[str, Any]:
         """Everything that determines the future, the noise generator included, as JSON-safe values."""

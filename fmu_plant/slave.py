@@ -7,8 +7,8 @@ import dataclasses
 from pythonfmu import DefaultExperiment
 
 from .fmi_slave import DeclaredSlave, Var, input_var, output, param
-from .parameters import DEFAULTS, TrasParameters
-from .plant import PlantConfig, PlantCore
+from .parameters import DEFAULTS, ROTOR_DEFAULTS, TrasParameters
+from .plant import ROTOR_MODELS, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
 _C = PlantConfig()
@@ -42,8 +42,20 @@ class PlantSlave(DeclaredSlave):
               min=0.0),
         param("thrust_scale_tail", 1.0, "Factor on the tail rotor's vendor thrust characteristic", "1",
               min=0.0),
-        param("tau_main", 0.0, "Main rotor first-order lag time constant; 0 is static thrust", "s", min=0.0),
-        param("tau_tail", 0.0, "Tail rotor first-order lag time constant; 0 is static thrust", "s", min=0.0),
+        param("rotor_model", 0, "Rotor model: " + "; ".join(f"{k} = {v}" for k, v in ROTOR_MODELS.items()),
+              min=0, max=max(ROTOR_MODELS)),
+        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
+              min=0.0),
+        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
+              min=0.0),
+        param("K_main", ROTOR_DEFAULTS.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with "
+              "rotor_model = 1", "rpm/s", min=0.0),
+        param("K_tail", ROTOR_DEFAULTS.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with "
+              "rotor_model = 1", "rpm/s", min=0.0),
+        param("k_react_main", ROTOR_DEFAULTS.k_react_main, "Main motor reaction torque on the azimuth, "
+              "k_react_main u_main cos(psi), with rotor_model = 1", "N.m"),
+        param("k_react_tail", ROTOR_DEFAULTS.k_react_tail, "Tail motor reaction torque on the pitch, "
+              "k_react_tail u_tail, with rotor_model = 1", "N.m"),
         param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
         param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0),
@@ -69,8 +81,12 @@ class PlantSlave(DeclaredSlave):
         output("dpsi", "True pitch rate", "rad/s", ("dpsi_0",)),
         output("F_phi", "Tail rotor thrust at the end of the step", "N", ("u_tail", "thrust_scale_tail")),
         output("F_psi", "Main rotor thrust at the end of the step", "N", ("u_main", "thrust_scale_main")),
+        output("omega_main", "Main rotor speed as its tachometer reads it; with rotor_model = 0 the static "
+               "speed of the applied PWM", "rpm", ("u_main",)),
+        output("omega_tail", "Tail rotor speed as its tachometer reads it; with rotor_model = 0 the static "
+               "speed of the applied PWM", "rpm", ("u_tail",)),
     )
-    OUTPUTS = ("phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi")
+    OUTPUTS = ("phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi", "omega_main", "omega_tail")
 
     description = "INTECO twin rotor aerodynamic system (Butt and Aschemann, eqs. 8-14)"
     author = "tras-cosim"
@@ -81,7 +97,7 @@ class PlantSlave(DeclaredSlave):
     def config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
         parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
-        integers = {"encoder_counts", "noise_seed"}
+        integers = {"encoder_counts", "noise_seed", "rotor_model"}
         reals = {f.name for f in dataclasses.fields(PlantConfig)} - {"parameters", "rotors"} - integers
         return PlantConfig(parameters=parameters, **{name: int(getattr(self, name)) for name in integers},
                            **{name: float(getattr(self, name)) for name in reals})
@@ -92,7 +108,7 @@ class PlantSlave(DeclaredSlave):
         if not problems:
             self.core = PlantCore(config)
             self._push_inputs()
-            self.core.reset_thrust_to_inputs()
+            self.core.reset_actuators_to_inputs()
         return problems
 
     def _push_inputs(self) -> None:

@@ -1,7 +1,8 @@
-"""The vendor's static rotor characteristic: normalised PWM u in [-1, 1] to thrust in N.
+"""The vendor's static rotor characteristics: normalised PWM u in [-1, 1] to thrust (N) and rotor speed (rpm).
 
-Both directions are piecewise-linear interpolations of the same monotonic table, so the inverse of the
-forward map is exact on the table's range.
+Every map is a piecewise-linear interpolation of the same monotonic table, held constant beyond its ends, so
+each inverse is exact on the table's range. Thrust as a function of speed, F(w) = F_ss(u_ss(w)), is then the
+piecewise-linear interpolation of the (speed, force) columns: on a segment both maps are linear.
 """
 
 from __future__ import annotations
@@ -17,18 +18,20 @@ THRUST_FILE = DATA_DIR / "thrust_characteristics.csv"
 
 
 @dataclass(frozen=True)
-class ThrustTable:
-    """One rotor's characteristic: PWM points ``u`` (1) and thrusts ``force`` (N), both increasing."""
+class RotorTable:
+    """One rotor's static characteristic: PWM points ``u`` (1), thrusts ``force`` (N) and speeds ``speed``
+    (rpm) in steady state, all strictly increasing."""
 
     u: tuple[float, ...]
     force: tuple[float, ...]
+    speed: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if len(self.u) != len(self.force) or len(self.u) < 2:
-            raise ValueError("a thrust table needs at least two (u, force) points")
-        for name, column in (("u", self.u), ("force", self.force)):
+        if not len(self.u) == len(self.force) == len(self.speed) or len(self.u) < 2:
+            raise ValueError("a rotor table needs at least two (u, force, speed) points")
+        for name, column in (("u", self.u), ("force", self.force), ("speed", self.speed)):
             if any(b <= a for a, b in zip(column, column[1:], strict=False)):
-                raise ValueError(f"thrust table column {name!r} must be strictly increasing")
+                raise ValueError(f"rotor table column {name!r} must be strictly increasing")
 
     @property
     def force_min(self) -> float:
@@ -48,6 +51,22 @@ class ThrustTable:
         """PWM that gives ``force`` (N); saturates at the table's ends."""
         return _interpolate(self.force, self.u, force)
 
+    def speed_at(self, u: float) -> float:
+        """Static rotor speed (rpm) at PWM ``u``, which saturates at the table's ends."""
+        return _interpolate(self.u, self.speed, u)
+
+    def pwm_for_speed(self, speed: float) -> float:
+        """u_ss(w): the PWM whose static speed is ``speed`` (rpm); saturates at the table's ends."""
+        return _interpolate(self.speed, self.u, speed)
+
+    def force_at_speed(self, speed: float) -> float:
+        """F(w) = F_ss(u_ss(w)): the thrust (N) at rotor speed ``speed`` (rpm); saturates at the ends."""
+        return _interpolate(self.speed, self.force, speed)
+
+    def speed_for(self, force: float) -> float:
+        """The rotor speed (rpm) at which the thrust is ``force`` (N); saturates at the table's ends."""
+        return _interpolate(self.force, self.speed, force)
+
 
 def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> float:
     """Piecewise-linear interpolation, held constant beyond the ends."""
@@ -64,18 +83,23 @@ def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> floa
 class RotorCharacteristics:
     """Both rotors: the main rotor drives the pitch (F_psi), the tail rotor the azimuth (F_phi)."""
 
-    main: ThrustTable
-    tail: ThrustTable
+    main: RotorTable
+    tail: RotorTable
 
 
 def load_thrust_tables(path: Path = THRUST_FILE) -> RotorCharacteristics:
-    """Read the vendor table: columns u, force_main_N, force_tail_N (comment lines start with '#')."""
+    """Read the vendor table: columns u, force_main_N, force_tail_N, speed_main_rpm, speed_tail_rpm (comment
+    lines start with '#')."""
     with open(path, newline="") as stream:
         rows = list(csv.DictReader(line for line in stream if not line.startswith("#")))
-    u = tuple(float(r["u"]) for r in rows)
+
+    def column(name: str) -> tuple[float, ...]:
+        return tuple(float(r[name]) for r in rows)
+
+    u = column("u")
     return RotorCharacteristics(
-        main=ThrustTable(u, tuple(float(r["force_main_N"]) for r in rows)),
-        tail=ThrustTable(u, tuple(float(r["force_tail_N"]) for r in rows)),
+        main=RotorTable(u, column("force_main_N"), column("speed_main_rpm")),
+        tail=RotorTable(u, column("force_tail_N"), column("speed_tail_rpm")),
     )
 
 

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
 
-OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi"]
+OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi", "omega_main", "omega_tail"]
 
 
 @pytest.fixture

@@ -1,0 +1,106 @@
+"""The plant's two actuator models, as the RK4 integrator of :class:`fmu_plant.plant.PlantCore` sees them.
+
+Each model has two states per plant, one per rotor (tail first, as F_phi comes first), and for a held PWM gives a
+``stage(a_tail, a_main) -> (F_phi, F_psi, da_tail/dt, da_main/dt)`` function: the forces on the axes' levers (N)
+and the states' rates at a state. Forces, rates and states are floats: this runs four times per RK4 substep.
+
+- :class:`ThrustActuators` (``rotor_model = 0``, the paper's): the states are the thrusts F_phi, F_psi (N), each
+  static (F = F_ss(u)) or behind a first-order lag of time constant tau (s): dF/dt = (F_ss(u) - F) / tau.
+- :class:`RotorActuators` (``rotor_model = 1``, the vendor's, :mod:`fmu_plant.rotor`): the states are the rotor
+  speeds omega_tail, omega_main (rpm); the forces are the thrusts F(w) plus the reaction torques' equivalent
+  thrusts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from .rotor import RotorDynamics, reaction_forces
+from .thrust import RotorCharacteristics
+
+Stage = Callable[[float, float], tuple[float, float, float, float]]
+
+
+def saturate(u: float) -> float:
+    """Clip a normalised PWM command to [-1, 1]."""
+    return -1.0 if u < -1.0 else 1.0 if u > 1.0 else u
+
+
+class ThrustActuators:
+    """Static thrust from the vendor table, scaled, optionally lagged; states are the thrusts (N)."""
+
+    def __init__(self, rotors: RotorCharacteristics, scale_main: float, scale_tail: float, tau_main: float,
+                 tau_tail: float) -> None:
+        self.rotors = rotors
+        self.scale_main, self.scale_tail = scale_main, scale_tail
+        self.tau_main, self.tau_tail = tau_main, tau_tail
+
+    def static_thrusts(self, u_main: float, u_tail: float) -> tuple[float, float]:
+        """Steady-state (F_phi, F_psi) in N for the PWMs (saturated here)."""
+        return (self.scale_tail * self.rotors.tail.force_at(saturate(u_tail)),
+                self.scale_main * self.rotors.main.force_at(saturate(u_main)))
+
+    def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:
+        """The states (F_phi, F_psi) at rest under the PWMs."""
+        return self.static_thrusts(u_main, u_tail)
+
+    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage, float, float]:
+        """The stage function for one step with these PWMs held, and the states to start it from (a static rotor
+        jumps to its static thrust)."""
+        Fs_phi, Fs_psi = self.static_thrusts(u_main, u_tail)
+        tau_tail, tau_main = self.tau_tail, self.tau_main
+        if tau_tail <= 0.0:
+            a_tail = Fs_phi
+        if tau_main <= 0.0:
+            a_main = Fs_psi
+        if tau_tail <= 0.0 and tau_main <= 0.0:
+            def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
+                return Fs_phi, Fs_psi, 0.0, 0.0
+        else:
+            def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
+                return (f_phi, f_psi, (Fs_phi - f_phi) / tau_tail if tau_tail > 0.0 else 0.0,
+                        (Fs_psi - f_psi) / tau_main if tau_main > 0.0 else 0.0)
+        return stage, a_tail, a_main
+
+    def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:
+        """The rotors' thrusts (F_phi, F_psi) in N at the states."""
+        return a_tail, a_main
+
+    def speeds(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[float, float]:
+        """(omega_main, omega_tail) in rpm: the static speeds of the PWMs (this model has no speed state)."""
+        return self.rotors.main.speed_at(saturate(u_main)), self.rotors.tail.speed_at(saturate(u_tail))
+
+
+class RotorActuators:
+    """The vendor's rotor dynamics; states are the rotor speeds omega_tail, omega_main (rpm)."""
+
+    def __init__(self, rotors: RotorCharacteristics, scale_main: float, scale_tail: float, K_main: float,
+                 K_tail: float, k_react_main: float, k_react_tail: float, l_t: float, l_m: float) -> None:
+        self.main = RotorDynamics(rotors.main, K_main, scale_main)
+        self.tail = RotorDynamics(rotors.tail, K_tail, scale_tail)
+        self.k_react_main, self.k_react_tail = k_react_main, k_react_tail
+        self.l_t, self.l_m = l_t, l_m
+
+    def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:
+        """The states (omega_tail, omega_main) at rest under the PWMs: their static speeds."""
+        return self.tail.static_speed(saturate(u_tail)), self.main.static_speed(saturate(u_main))
+
+    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage, float, float]:
+        """The stage function for one step with these PWMs held, and the states to start it from."""
+        u_main, u_tail = saturate(u_main), saturate(u_tail)
+        R_phi, R_psi = reaction_forces(u_main, u_tail, self.l_t, self.l_m, self.k_react_main, self.k_react_tail)
+        tail, main = self.tail.rate_and_thrust, self.main.rate_and_thrust
+
+        def stage(w_tail: float, w_main: float) -> tuple[float, float, float, float]:
+            rate_tail, F_tail = tail(u_tail, w_tail)
+            rate_main, F_main = main(u_main, w_main)
+            return F_tail + R_phi, F_main + R_psi, rate_tail, rate_main
+        return stage, a_tail, a_main
+
+    def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:
+        """The rotors' thrusts (F_phi, F_psi) in N at the speeds (reaction torques not included)."""
+        return self.tail.thrust(a_tail), self.main.thrust(a_main)
+
+    def speeds(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[float, float]:
+        """(omega_main, omega_tail) in rpm: the states."""
+        return a_main, a_tail

@@ -1,0 +1,86 @@
+"""The rotors' speed dynamics of the vendor's model of the TRAS (INTECO's own 2-DOF model), and their reaction
+torques. The one place these equations live: the plant integrates them, the controller's rotor model uses them.
+
+Each rotor is a PWM-driven DC motor with a propeller. Its speed w (rpm) is a state,
+
+    dw/dt = K (u - u_ss(w)),
+
+with u the saturated PWM (1), K in rpm/s per unit PWM, and u_ss the inverse of the static speed
+characteristic w_ss(u) (the speed columns of the vendor table). The thrust follows the speed through the same
+table, F(w) = F_ss(u_ss(w)): the static thrust at the PWM whose static speed is w. In steady state w = w_ss(u)
+and F = F_ss(u), the paper's static characteristic. Linearised about a speed, the rotor is a first-order lag
+with the time constant tau = 1 / (K du_ss/dw) = (dw_ss/du) / K.
+
+The motors' reaction torques, in this project's frames and signs (the vendor's signs of the tail thrust on the
+azimuth and of gravity on the pitch agree with :mod:`fmu_plant.tras_model`):
+
+    on the azimuth  + k_react_main u_main cos(psi),    on the pitch  + k_react_tail u_tail    (N.m)
+
+They act on the axes exactly like extra thrust, k_react_main u_main / l_t added to F_phi (whose lever is
+l_t cos psi) and k_react_tail u_tail / l_m added to F_psi (lever l_m); :func:`reaction_forces` gives them so,
+and eqs. (8)-(14) take them unchanged.
+"""
+
+from __future__ import annotations
+
+import bisect
+
+from .thrust import RotorTable
+
+
+class RotorDynamics:
+    """One rotor of the vendor's model: speed w (rpm) driven by the saturated PWM u (1).
+
+    ``thrust_scale`` multiplies the thrust (a plant whose propeller gives more or less than the table), not
+    the speed characteristic.
+    """
+
+    __slots__ = ("table", "K", "thrust_scale", "_speed", "_u", "_du_dw", "_force", "_dF_dw", "_last")
+
+    def __init__(self, table: RotorTable, K: float, thrust_scale: float = 1.0) -> None:
+        self.table, self.K, self.thrust_scale = table, K, thrust_scale
+        speed, u, force = table.speed, table.u, table.force
+        self._speed = speed
+        self._last = len(speed) - 2
+        # Per segment i (speed[i] <= w < speed[i+1]): value at its start and slope in w of u_ss and F.
+        self._u = u
+        self._du_dw = tuple((u[i + 1] - u[i]) / (speed[i + 1] - speed[i]) for i in range(len(u) - 1))
+        self._force = tuple(thrust_scale * f for f in force)
+        self._dF_dw = tuple(thrust_scale * (force[i + 1] - force[i]) / (speed[i + 1] - speed[i])
+                            for i in range(len(u) - 1))
+
+    def static_speed(self, u: float) -> float:
+        """w_ss(u): the speed (rpm) the rotor settles at under a constant PWM ``u``."""
+        return self.table.speed_at(u)
+
+    def rate_and_thrust(self, u: float, w: float) -> tuple[float, float]:
+        """(dw/dt in rpm/s, thrust F(w) in N) at PWM ``u`` and speed ``w`` (rpm), from one table lookup.
+
+        Beyond the table's speeds u_ss and F hold their end values, as every map of the table does."""
+        speed = self._speed
+        if w <= speed[0]:
+            return self.K * (u - self._u[0]), self._force[0]
+        if w >= speed[-1]:
+            return self.K * (u - self._u[-1]), self._force[-1]
+        i = min(bisect.bisect_right(speed, w) - 1, self._last)
+        dw = w - speed[i]
+        return self.K * (u - (self._u[i] + self._du_dw[i] * dw)), self._force[i] + self._dF_dw[i] * dw
+
+    def thrust(self, w: float) -> float:
+        """F(w): the thrust (N) at speed ``w`` (rpm)."""
+        return self.rate_and_thrust(0.0, w)[1]
+
+    def time_constant(self, u: float) -> float:
+        """The linearised lag (s) about the static speed of ``u``: (dw_ss/du) / K on the table segment of u."""
+        table = self.table
+        i = min(max(bisect.bisect_right(table.u, u) - 1, 0), len(table.u) - 2)
+        return (table.speed[i + 1] - table.speed[i]) / (table.u[i + 1] - table.u[i]) / self.K
+
+
+def reaction_forces(u_main: float, u_tail: float, l_t: float, l_m: float, k_react_main: float,
+                    k_react_tail: float) -> tuple[float, float]:
+    """The motors' reaction torques for saturated PWMs, as the thrusts (F_phi, F_psi) in N that give them.
+
+    The azimuth torque k_react_main u_main cos(psi) is k_react_main u_main / l_t on the tail thrust's lever
+    l_t cos(psi); the pitch torque k_react_tail u_tail is k_react_tail u_tail / l_m on the main thrust's l_m."""
+    return k_react_main * u_main / l_t, k_react_tail * u_tail / l_m
