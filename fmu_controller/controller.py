@@ -4,10 +4,13 @@ One call of :meth:`ControllerCore.sample` is one sample at time t (s), in the or
 
 1. the EKF corrects its estimate with the encoder angles;
 2. the control law computes the thrusts from the corrected estimate, disturbances included;
-3. the controller's inverse thrust map turns them into PWM, saturated to [-1, 1];
-4. the EKF predicts the next sample with the thrust actually applied (the map's force at that PWM).
+3. the actuation (:mod:`fmu_controller.actuation`) turns them into PWM, saturated to [-1, 1]: with
+   ``rotor_model = 0`` the controller's inverse thrust map, with ``rotor_model = 1`` an inner speed loop per
+   rotor on the tachometers' (or the controller's rotor model's) speeds;
+4. the EKF predicts the next sample with the force actually applied (the map's force at that PWM, or the
+   thrust at the rotor speed plus the motors' reaction torques).
 
-Before ``t_on`` the PWM is zero, the EKF already runs (predicting with the map's thrust at u = 0), the
+Before ``t_on`` the PWM is zero, the EKF already runs (predicting with the force applied at u = 0), the
 sliding variables and commanded thrusts are zero and the reference outputs are the measured pose (also
 when references are given to :meth:`ControllerCore.sample`). At the first
 sample at or after ``t_on`` the integrals start from zero and the references start from the measured pose.
@@ -19,10 +22,12 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmu_plant.parameters import DEFAULTS, ReferenceRanges, TrasParameters
+from fmu_plant.parameters import DEFAULTS, ROTOR_DEFAULTS, ReferenceRanges, TrasParameters
+from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.thrust import VENDOR_TABLES
 from fmu_plant.tras_model import TrasModel
 
+from .actuation import RotorSpeedActuation, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
 from .ismc import IntegralSlidingMode
 from .reference import Move, ReferenceGenerator, move_problems
@@ -63,6 +68,14 @@ class ControllerConfig:
     epsilon_psi: float = 0.1
     cos_psi_min: float = 0.25
     thrust_map_points: int = 21
+    rotor_model: int = 0
+    K_main: float = ROTOR_DEFAULTS.K_main
+    K_tail: float = ROTOR_DEFAULTS.K_tail
+    k_react_main: float = ROTOR_DEFAULTS.k_react_main
+    k_react_tail: float = ROTOR_DEFAULTS.k_react_tail
+    bandwidth_main: float = 10.0
+    bandwidth_tail: float = 50.0
+    use_tachometers: bool = True
     q_phi: float = 1e-10
     q_dphi: float = 1e-8
     q_psi: float = 1e-10
@@ -82,8 +95,9 @@ class ControllerConfig:
     ranges: ReferenceRanges = DEFAULTS.ranges
 
     POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                "cos_psi_min") + R_NAMES + P0_NAMES
+                "cos_psi_min", "K_main", "K_tail", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
     NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
+    FINITE = ("k_react_main", "k_react_tail")
 
     @property
     def q(self) -> tuple[float, ...]:
@@ -109,14 +123,17 @@ class ControllerConfig:
     def problems(self) -> list[str]:
         """Invalid settings, each as 'name = value: reason' with the FMU parameter names."""
         found = self.parameters.problems()
-        for name in self.POSITIVE + self.NON_NEGATIVE:
+        for name in self.POSITIVE + self.NON_NEGATIVE + self.FINITE:
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
             elif name in self.POSITIVE and value <= 0.0:
                 found.append(f"{name} = {value!r}: must be positive")
-            elif value < 0.0:
+            elif name in self.NON_NEGATIVE and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
+        if self.rotor_model not in ROTOR_MODELS:
+            found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
+                         + "; ".join(f"{k} (a design for {v})" for k, v in ROTOR_MODELS.items()))
         if self.cos_psi_min > 1.0:
             found.append(f"cos_psi_min = {self.cos_psi_min!r}: must not exceed 1")
         if self.thrust_map_points < 2:
@@ -150,17 +167,25 @@ class ControllerCore:
     """State and sampling of one controller; see the module docstring for the order within a sample.
 
     After construction and after each :meth:`sample` the attributes in :attr:`OUTPUTS` hold the outputs:
-    PWM u_main, u_tail (1), thrusts F_phi_cmd, F_psi_cmd demanded by the control law (N), the corrected
-    estimates (rad, rad/s, N.m), the sliding variables s_phi, s_psi (rad/s) and the references (rad).
+    PWM u_main, u_tail (1), thrusts F_phi_cmd, F_psi_cmd demanded of the rotors (N), rotor speeds
+    omega_main_cmd, omega_tail_cmd demanded of them (rpm), the corrected estimates (rad, rad/s, N.m), the
+    sliding variables s_phi, s_psi (rad/s) and the references (rad).
     """
 
-    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "phi_hat", "dphi_hat", "psi_hat", "dpsi_hat",
-               "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
+    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd", "phi_hat",
+               "dphi_hat", "psi_hat", "dpsi_hat", "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
 
     def __init__(self, config: ControllerConfig, phi_m0: float, psi_m0: float) -> None:
         self.config = config
         model = TrasModel(config.parameters)
         self.maps = ControllerThrustMaps(VENDOR_TABLES, config.thrust_map_points)
+        if config.rotor_model == 1:
+            p = config.parameters
+            self.actuation: StaticThrustActuation | RotorSpeedActuation = RotorSpeedActuation(
+                self.maps, config.T_s, config.K_main, config.K_tail, config.bandwidth_main, config.bandwidth_tail,
+                config.k_react_main, config.k_react_tail, p.l_t, p.l_m, config.use_tachometers)
+        else:
+            self.actuation = StaticThrustActuation(self.maps)
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
                                         (phi_m0, 0.0, psi_m0, 0.0, 0.0, 0.0))
         self.law = IntegralSlidingMode(
@@ -169,17 +194,24 @@ class ControllerCore:
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False
-        self.u_main = self.u_tail = self.F_phi_cmd = self.F_psi_cmd = self.s_phi = self.s_psi = 0.0
+        self.s_phi = self.s_psi = 0.0
         self.phi_ref, self.psi_ref = phi_m0, psi_m0
+        self._publish_actuation()
         self._publish_estimate()
 
     def _publish_estimate(self) -> None:
         (self.phi_hat, self.dphi_hat, self.psi_hat, self.dpsi_hat,
          self.z_phi_hat, self.z_psi_hat) = self.ekf.x
 
-    def sample(self, t: float, phi_m: float, psi_m: float,
-               reference: tuple[float, ...] | None = None) -> None:
-        """One sample at time ``t`` (s) with the encoder angles (rad).
+    def _publish_actuation(self) -> None:
+        actuation, values = self.actuation, self.__dict__
+        for name in actuation.OUTPUTS:
+            values[name] = getattr(actuation, name)
+
+    def sample(self, t: float, phi_m: float, psi_m: float, reference: tuple[float, ...] | None = None,
+               omega_main: float = 0.0, omega_tail: float = 0.0) -> None:
+        """One sample at time ``t`` (s) with the encoder angles (rad) and the tachometers' speeds (rpm; used
+        with ``rotor_model = 1`` and ``use_tachometers`` only).
 
         ``reference`` = (phi_d, dphi_d, ddphi_d, psi_d, dpsi_d, ddpsi_d) replaces the internal generator.
         """
@@ -193,13 +225,14 @@ class ControllerCore:
                 law.reset()
             ref = self.reference.evaluate(t) if reference is None else reference
             F_phi, F_psi = law.forces(x, ref)
-            self.u_tail, applied_phi, saturated_phi = self.maps.tail.command(F_phi)
-            self.u_main, applied_psi, saturated_psi = self.maps.main.command(F_psi)
+            applied_phi, applied_psi, saturated_phi, saturated_psi = self.actuation.command(
+                F_phi, F_psi, omega_main, omega_tail)
             law.integrate(saturated_phi, saturated_psi)
-            self.F_phi_cmd, self.F_psi_cmd, self.s_phi, self.s_psi = F_phi, F_psi, law.s_phi, law.s_psi
+            self.s_phi, self.s_psi = law.s_phi, law.s_psi
             self.phi_ref, self.psi_ref = ref[0], ref[3]
+            self._publish_actuation()
         else:
-            applied_phi, applied_psi = self.maps.tail.force_at_zero, self.maps.main.force_at_zero
+            applied_phi, applied_psi = self.actuation.idle(omega_main, omega_tail)
             self.phi_ref, self.psi_ref = phi_m, psi_m
         self.ekf.predict(applied_phi, applied_psi)
 
@@ -211,7 +244,8 @@ class ControllerCore:
     def snapshot(self) -> dict[str, Any]:
         """Everything that determines the future, JSON-safe: estimate, P, integrals, reference start."""
         return {"ekf": self.ekf.snapshot(), "law": self.law.snapshot(),
-                "reference": self.reference.snapshot(), "active": self.active,
+                "reference": self.reference.snapshot(), "actuation": self.actuation.snapshot(),
+                "active": self.active,
                 "warnings": list(self.law.warnings),
                 "outputs": {name: getattr(self, name) for name in self.OUTPUTS}}
 
@@ -220,6 +254,7 @@ class ControllerCore:
         self.ekf.restore(state["ekf"])
         self.law.restore(state["law"])
         self.reference.restore(state["reference"])
+        self.actuation.restore(state["actuation"])
         self.active = bool(state["active"])
         self.law.warnings = list(state["warnings"])
         for name, value in state["outputs"].items():

@@ -16,6 +16,7 @@ from pythonfmu.enums import Fmi2Status
 
 from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, output, param
 from fmu_plant.parameters import TrasParameters
+from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.slave import PHYSICAL_PARAMETERS
 
 from .controller import MAX_MOVES, ControllerConfig, ControllerCore, sample_times
@@ -73,6 +74,25 @@ def _gain_parameters() -> tuple[Var, ...]:
     return tuple(found)
 
 
+def _rotor_parameters() -> tuple[Var, ...]:
+    models = "; ".join(f"{k} = a design for {v}" for k, v in ROTOR_MODELS.items())
+    found = [param("rotor_model", _C.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
+             param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
+                   "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
+    for rotor in ("main", "tail"):
+        found += [
+            param(f"K_{rotor}", getattr(_C, f"K_{rotor}"), f"Nominal model: {rotor} rotor speed gain K of "
+                  "dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s", min=0.0),
+            param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
+                  "speed loop, with rotor_model = 1", "1/s", min=0.0),
+        ]
+    found += [param("k_react_main", _C.k_react_main, "Nominal model: main motor reaction torque on the azimuth, "
+                    "k_react_main u_main cos(psi), compensated with rotor_model = 1", "N.m"),
+              param("k_react_tail", _C.k_react_tail, "Nominal model: tail motor reaction torque on the pitch, "
+                    "k_react_tail u_tail, compensated with rotor_model = 1", "N.m")]
+    return tuple(found)
+
+
 _NOMINAL = tuple(dataclasses.replace(v, description=f"Nominal model: {v.description}")
                  for v in PHYSICAL_PARAMETERS)
 _AT_INIT_PHI = ("phi_m",)
@@ -93,12 +113,16 @@ class ControllerSlave(DeclaredSlave):
               min=0.0, max=1.0),
         param("thrust_map_points", _C.thrust_map_points,
               "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2),
-    ) + _covariance_parameters() + (
+    ) + _rotor_parameters() + _covariance_parameters() + (
         param("use_reference_inputs", False,
               "Track the reference inputs *_ref_in instead of the internal reference moves"),
     ) + _move_parameters() + (
         input_var("phi_m", 0.0, "Azimuth encoder reading", "rad"),
         input_var("psi_m", 0.0, "Pitch encoder reading", "rad"),
+        input_var("omega_main", 0.0, "Main rotor tachometer reading (with rotor_model = 1 and use_tachometers)",
+                  "rpm"),
+        input_var("omega_tail", 0.0, "Tail rotor tachometer reading (with rotor_model = 1 and use_tachometers)",
+                  "rpm"),
         input_var("phi_ref_in", 0.0, "External azimuth reference (with use_reference_inputs)", "rad"),
         input_var("dphi_ref_in", 0.0, "External azimuth reference rate (with use_reference_inputs)", "rad/s"),
         input_var("ddphi_ref_in", 0.0, "External azimuth reference acceleration (with use_reference_inputs)",
@@ -109,10 +133,12 @@ class ControllerSlave(DeclaredSlave):
                   "rad/s2"),
         output("u_main", "Main rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
         output("u_tail", "Tail rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
-        output("F_phi_cmd", "Tail rotor thrust demanded by the control law (before saturation)", "N", (),
-               "discrete"),
-        output("F_psi_cmd", "Main rotor thrust demanded by the control law (before saturation)", "N", (),
-               "discrete"),
+        output("F_phi_cmd", "Tail rotor thrust demanded of the rotor (before saturation)", "N", (), "discrete"),
+        output("F_psi_cmd", "Main rotor thrust demanded of the rotor (before saturation)", "N", (), "discrete"),
+        output("omega_main_cmd", "Main rotor speed demanded by the speed loop (rotor_model = 1); the static "
+               "speed of u_main with rotor_model = 0", "rpm", (), "discrete"),
+        output("omega_tail_cmd", "Tail rotor speed demanded by the speed loop (rotor_model = 1); the static "
+               "speed of u_tail with rotor_model = 0", "rpm", (), "discrete"),
         output("phi_hat", "EKF estimate of the azimuth", "rad", _AT_INIT_PHI, "discrete"),
         output("dphi_hat", "EKF estimate of the azimuth rate", "rad/s", (), "discrete"),
         output("psi_hat", "EKF estimate of the pitch", "rad", _AT_INIT_PSI, "discrete"),
@@ -141,6 +167,8 @@ class ControllerSlave(DeclaredSlave):
         parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
         scalars = {name: float(getattr(self, name)) for name in ControllerConfig.scalar_names()}
         scalars["thrust_map_points"] = int(self.thrust_map_points)
+        scalars["rotor_model"] = int(self.rotor_model)
+        scalars["use_tachometers"] = bool(self.use_tachometers)
         moves = {f"{axis}_moves": tuple(
             Move(*(float(getattr(self, f"{axis}_move{i}_{field}")) for field in FIELDS))
             for i in range(1, MAX_MOVES + 1)) for axis in _AXIS_NAMES}
@@ -168,8 +196,8 @@ class ControllerSlave(DeclaredSlave):
         reference = None
         if self.use_reference_inputs:
             reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)
-        phi_m, psi_m = self.phi_m, self.psi_m
+        phi_m, psi_m, omega_main, omega_tail = self.phi_m, self.psi_m, self.omega_main, self.omega_tail
         for t in times:
-            core.sample(t, phi_m, psi_m, reference)
+            core.sample(t, phi_m, psi_m, reference, omega_main, omega_tail)
         for message in core.drain_warnings():
             self.log(message, Fmi2Status.warning)

@@ -1,32 +1,33 @@
 """The controller's own inverse thrust map: force (N) to normalised PWM (1), saturated to [u_min, u_max].
 
-Each rotor's map is a lookup table of its own resolution, sampled from the vendor characteristic at
-``points`` equidistant PWM values. Like an identified map, it need not match the plant's table between
+Each rotor's map is a lookup table of its own resolution, sampled from the vendor characteristic (thrust and
+speed) at ``points`` equidistant PWM values. Like an identified map, it need not match the plant's table between
 its nodes; the EKF's disturbance estimates absorb the difference.
 """
 
 from __future__ import annotations
 
 from fmu_plant.parameters import DEFAULTS
-from fmu_plant.thrust import RotorCharacteristics, ThrustTable
+from fmu_plant.thrust import RotorCharacteristics, RotorTable
 
 
-def resample(table: ThrustTable, points: int, u_min: float = DEFAULTS.u_min,
-              u_max: float = DEFAULTS.u_max) -> ThrustTable:
+def resample(table: RotorTable, points: int, u_min: float = DEFAULTS.u_min,
+              u_max: float = DEFAULTS.u_max) -> RotorTable:
     """``table`` sampled at ``points`` (>= 2) equidistant PWM values from ``u_min`` to ``u_max``."""
     u = tuple(u_min + (u_max - u_min) * j / (points - 1) for j in range(points))
-    return ThrustTable(u, tuple(table.force_at(x) for x in u))
+    return RotorTable(u, tuple(table.force_at(x) for x in u), tuple(table.speed_at(x) for x in u))
 
 
 class InverseThrustMap:
     """One rotor's force-to-PWM lookup table."""
 
-    __slots__ = ("table", "force_min", "force_max", "force_at_zero")
+    __slots__ = ("table", "force_min", "force_max", "force_at_zero", "speed_at_zero")
 
-    def __init__(self, table: ThrustTable) -> None:
+    def __init__(self, table: RotorTable) -> None:
         self.table = table
         self.force_min, self.force_max = table.force_min, table.force_max
         self.force_at_zero = table.force_at(0.0)
+        self.speed_at_zero = table.speed_at(0.0)
 
     def command(self, force: float) -> tuple[float, float, bool]:
         """(PWM, force applied at that PWM in N, saturated?) for the demanded ``force`` (N).

@@ -1,0 +1,152 @@
+"""From the control law's thrust demands to PWM: the two actuation designs of the controller.
+
+The control law (:mod:`fmu_controller.ismc`) asks for the forces F_phi, F_psi (N) on the axes' levers. How the
+controller gets them from the rotors depends on ``rotor_model``:
+
+- :class:`StaticThrustActuation` (``rotor_model = 0``, the paper's design): the rotors give their static thrust
+  at once, so the controller's inverse thrust table turns each demand into PWM, and the EKF predicts with the
+  table's force at that PWM.
+- :class:`RotorSpeedActuation` (``rotor_model = 1``, for the rig's rotors, :mod:`fmu_plant.rotor`): a rotor's
+  thrust follows its speed, which lags the PWM by 0.15-1.5 s. Each rotor gets an inner speed loop: the demanded
+  thrust becomes a demanded speed w_d (the table's speed at that thrust), and the PWM that makes the rotor
+  model's speed approach it at the rate ``bandwidth``,
+
+      u = u_ss(w) + bandwidth (w_d - w) / K,   so that   dw/dt = K (u - u_ss(w)) = bandwidth (w_d - w),
+
+  the exact inverse of the rotor model (feedback linearisation) with its speed w from the tachometer, or from
+  the controller's own copy of the rotor model when there is none (``use_tachometers = false``). The motors'
+  reaction torques are compensated: the main rotor's PWM is set first, with the tail's last PWM, then the tail
+  rotor's, with the main's new one. The EKF predicts with the thrust F(w) at the rotor speed and the reaction
+  torques of the PWMs applied.
+
+Both give, per sample, the PWMs ``u_main``, ``u_tail`` (1), the thrusts demanded of the rotors
+``F_phi_cmd``, ``F_psi_cmd`` (N), the speeds demanded of them ``omega_main_cmd``, ``omega_tail_cmd`` (rpm), and
+for the EKF and the anti-windup the forces applied over the next sample and whether a demand was beyond the
+rotor's range.
+"""
+
+from __future__ import annotations
+
+from fmu_plant.actuators import saturate
+from fmu_plant.rotor import reaction_forces
+
+from .thrust_map import ControllerThrustMaps, InverseThrustMap
+
+
+class Actuation:
+    """What both designs share: the outputs, zero PWM at the start, and their snapshot."""
+
+    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd")
+    STATE: tuple[str, ...] = ()
+    """Internal state beyond the outputs."""
+
+    def __init__(self, maps: ControllerThrustMaps) -> None:
+        self.maps = maps
+        self.u_main = self.u_tail = self.F_phi_cmd = self.F_psi_cmd = 0.0
+        self.omega_main_cmd, self.omega_tail_cmd = maps.main.speed_at_zero, maps.tail.speed_at_zero
+
+    def snapshot(self) -> dict[str, float]:
+        """The outputs and the internal state, JSON-safe."""
+        return {name: getattr(self, name) for name in self.OUTPUTS + self.STATE}
+
+    def restore(self, state: dict[str, float]) -> None:
+        """Inverse of :meth:`snapshot`."""
+        for name in self.OUTPUTS + self.STATE:
+            setattr(self, name, float(state[name]))
+
+
+class StaticThrustActuation(Actuation):
+    """``rotor_model = 0``: the inverse thrust table per rotor, no rotor dynamics."""
+
+    def command(self, F_phi: float, F_psi: float, omega_main: float, omega_tail: float
+                ) -> tuple[float, float, bool, bool]:
+        """Set the PWMs for the demanded forces (N); return the forces applied (N) and which axes saturated.
+
+        The rotor speeds (rpm) are not used: the thrust is the table's at the PWM."""
+        maps = self.maps
+        self.u_tail, applied_phi, saturated_phi = maps.tail.command(F_phi)
+        self.u_main, applied_psi, saturated_psi = maps.main.command(F_psi)
+        self.F_phi_cmd, self.F_psi_cmd = F_phi, F_psi
+        self.omega_tail_cmd = maps.tail.table.speed_at(self.u_tail)
+        self.omega_main_cmd = maps.main.table.speed_at(self.u_main)
+        return applied_phi, applied_psi, saturated_phi, saturated_psi
+
+    def idle(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
+        """Zero PWM (before activation); return the forces applied (N)."""
+        return self.maps.tail.force_at_zero, self.maps.main.force_at_zero
+
+
+class SpeedLoop:
+    """The inner speed loop of one rotor, on the controller's own table and nominal rotor gain K (rpm/s)."""
+
+    __slots__ = ("inverse", "table", "K", "bandwidth")
+
+    def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float) -> None:
+        self.inverse, self.table = inverse, inverse.table
+        self.K, self.bandwidth = K, bandwidth
+
+    def command(self, force: float, speed: float) -> tuple[float, float, bool]:
+        """(PWM, demanded speed in rpm, demand beyond the rotor's range?) for the thrust ``force`` (N) at the rotor
+        speed ``speed`` (rpm)."""
+        inverse, table = self.inverse, self.table
+        saturated = not inverse.force_min < force < inverse.force_max
+        speed_demand = table.speed_for(force)
+        u = table.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
+        return saturate(u), speed_demand, saturated
+
+    def speed_rate(self, u: float, speed: float) -> float:
+        """The rotor model's dw/dt (rpm/s) at PWM ``u`` and speed ``speed`` (rpm)."""
+        return self.K * (u - self.table.pwm_for_speed(speed))
+
+
+class RotorSpeedActuation(Actuation):
+    """``rotor_model = 1``: an inner speed loop per rotor and the reaction torques compensated."""
+
+    STATE = ("model_main", "model_tail")
+
+    def __init__(self, maps: ControllerThrustMaps, T_s: float, K_main: float, K_tail: float,
+                 bandwidth_main: float, bandwidth_tail: float, k_react_main: float, k_react_tail: float,
+                 l_t: float, l_m: float, use_tachometers: bool) -> None:
+        super().__init__(maps)
+        self.main = SpeedLoop(maps.main, K_main, bandwidth_main)
+        self.tail = SpeedLoop(maps.tail, K_tail, bandwidth_tail)
+        self.T_s = T_s
+        self.k_react_main, self.k_react_tail, self.l_t, self.l_m = k_react_main, k_react_tail, l_t, l_m
+        self.use_tachometers = use_tachometers
+        self.model_main, self.model_tail = self.omega_main_cmd, self.omega_tail_cmd
+        """The controller's rotor model's speeds (rpm), used without tachometers."""
+
+    def _speeds(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
+        if self.use_tachometers:
+            return omega_main, omega_tail
+        return self.model_main, self.model_tail
+
+    def command(self, F_phi: float, F_psi: float, omega_main: float, omega_tail: float
+                ) -> tuple[float, float, bool, bool]:
+        """Set the PWMs for the demanded forces (N) at the measured speeds (rpm); return the forces applied (N)
+        and which axes' demands were beyond the rotors' range."""
+        w_main, w_tail = self._speeds(omega_main, omega_tail)
+        lever_t, lever_m = self.l_t, self.l_m
+        self.F_psi_cmd = F_psi - self.k_react_tail * self.u_tail / lever_m
+        self.u_main, self.omega_main_cmd, saturated_psi = self.main.command(self.F_psi_cmd, w_main)
+        self.F_phi_cmd = F_phi - self.k_react_main * self.u_main / lever_t
+        self.u_tail, self.omega_tail_cmd, saturated_phi = self.tail.command(self.F_phi_cmd, w_tail)
+        applied_phi, applied_psi = self._applied(w_main, w_tail)
+        return applied_phi, applied_psi, saturated_phi, saturated_psi
+
+    def idle(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
+        """Zero PWM (before activation); return the forces applied (N)."""
+        self.u_main = self.u_tail = 0.0
+        return self._applied(*self._speeds(omega_main, omega_tail))
+
+    def _applied(self, w_main: float, w_tail: float) -> tuple[float, float]:
+        """The forces (N) over the next sample at the speeds (rpm), and the model's speeds stepped on."""
+        R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
+                                       self.k_react_tail)
+        applied = (self.tail.table.force_at_speed(w_tail) + R_phi, self.main.table.force_at_speed(w_main) + R_psi)
+        if not self.use_tachometers:
+            T_s = self.T_s
+            self.model_main += T_s * self.main.speed_rate(self.u_main, w_main)
+            self.model_tail += T_s * self.tail.speed_rate(self.u_tail, w_tail)
+        return applied
+
