@@ -26,6 +26,7 @@ from xml.etree import ElementTree as ET
 from pythonfmu import FmuBuilder
 
 from .archive import read_zip, reproducible_zip
+from .front_build import add_front
 from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, artifacts_dir
 from .units import UNIT_EXPONENTS
 
@@ -77,6 +78,7 @@ def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
         files = read_zip(raw)
     variables = recipe.slave().VARIABLES
     files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
+    files = add_front(files)
     target = dest / recipe.file_name
     target.write_bytes(_content_addressed(files))
     return target

@@ -1,0 +1,284 @@
+/* A minimal FMI 2.0 co-simulation host for the tests: it loads an FMU's binary with dlopen, as any C host
+   does, with nothing exported (no LD_PRELOAD, PYTHONHOME or PYTHONPATH), and checks every returned status.
+
+   fmi_host DIR MODEL run STOP STEP REALS
+       What the FMU Compliance Checker does with -k cs -h STEP -s STOP: instantiate, setupExperiment,
+       enter/exit initialisation, fmi2GetReal of the Real variables REALS (comma-separated value references)
+       after initialisation and after every step, fmi2DoStep with the clock added up step by step while it is
+       below STOP (so rounding may add one step), terminate, free, dlclose. Prints "steps N".
+   fmi_host DIR MODEL bad REALS OUTPUT INTEGER FIXED PARAMETER BAD_VALUE
+       Every misuse: calls in the wrong state, unknown, huge and wrongly typed value references, setting an
+       output or a fixed parameter after initialisation, NULL arguments, a bad parameter, a forced fmi2Fatal
+       followed by more calls, and a repeated fmi2FreeInstance. Each status is checked.
+
+   DIR is the unzipped FMU, MODEL its modelIdentifier. Exit status 0 when every check held. */
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define MAX_REALS 512
+
+static struct {
+#define FUNCTION(name) fmi2##name##TYPE *name;
+    FUNCTION(Instantiate) FUNCTION(FreeInstance) FUNCTION(SetupExperiment) FUNCTION(EnterInitializationMode)
+    FUNCTION(ExitInitializationMode) FUNCTION(Terminate) FUNCTION(Reset) FUNCTION(GetReal) FUNCTION(SetReal)
+    FUNCTION(GetInteger) FUNCTION(DoStep) FUNCTION(GetFMUstate) FUNCTION(SetFMUstate) FUNCTION(FreeFMUstate)
+    FUNCTION(SerializedFMUstateSize) FUNCTION(SerializeFMUstate) FUNCTION(DeSerializeFMUstate)
+#undef FUNCTION
+} fmi;
+
+static char last_message[4096];
+static int failures, checks;
+
+static void logger(fmi2ComponentEnvironment environment, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)environment, (void)category;
+    va_list arguments;
+    va_start(arguments, message);
+    vsnprintf(last_message, sizeof last_message, message, arguments);
+    va_end(arguments);
+    if (status >= fmi2Warning) {
+        fprintf(stderr, "[%s status %d] %s\n", name, (int)status, last_message);
+    }
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static void check(int condition, const char *what, ...) {
+    checks++;
+    if (!condition) {
+        failures++;
+        va_list arguments;
+        va_start(arguments, what);
+        fprintf(stdout, "FAILED: ");
+        vfprintf(stdout, what, arguments);
+        fprintf(stdout, " (last message: %s)\n", last_message);
+        va_end(arguments);
+    }
+}
+
+/* A call must return want; with a message naming all the words given (NULL-terminated). */
+static void expect(fmi2Status got, fmi2Status want, const char *what, ...) {
+    check(got == want, "%s returned %d, expected %d", what, (int)got, (int)want);
+    va_list words;
+    va_start(words, what);
+    for (const char *word = va_arg(words, const char *); word != NULL; word = va_arg(words, const char *)) {
+        check(strstr(last_message, word) != NULL, "%s: the message does not name '%s'", what, word);
+    }
+    va_end(words);
+}
+
+static size_t parse_references(const char *text, fmi2ValueReference *out) {
+    size_t n = 0;
+    for (char *end; *text && n < MAX_REALS; text = *end ? end + 1 : end) {
+        out[n++] = (fmi2ValueReference)strtoul(text, &end, 10);
+    }
+    return n;
+}
+
+static fmi2Component instantiate(const char *dir, const char *model, const char *name) {
+    char location[4200], guid[] = "{not-checked}";
+    snprintf(location, sizeof location, "file://%s/resources", dir);
+    (void)model;
+    return fmi.Instantiate(name, fmi2CoSimulation, guid, location, &callbacks, fmi2False, fmi2False);
+}
+
+static void initialise(fmi2Component c) {
+    expect(fmi.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK, "fmi2SetupExperiment", NULL);
+    expect(fmi.EnterInitializationMode(c), fmi2OK, "fmi2EnterInitializationMode", NULL);
+    expect(fmi.ExitInitializationMode(c), fmi2OK, "fmi2ExitInitializationMode", NULL);
+}
+
+static int run(const char *dir, const char *model, double stop, double step, const char *reals) {
+    fmi2ValueReference vr[MAX_REALS];
+    fmi2Real values[MAX_REALS];
+    size_t n = parse_references(reals, vr);
+    fmi2Component c = instantiate(dir, model, "run");
+    check(c != NULL, "fmi2Instantiate returned NULL");
+    if (c == NULL) {
+        return 1;
+    }
+    expect(fmi.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, stop), fmi2OK, "fmi2SetupExperiment", NULL);
+    expect(fmi.EnterInitializationMode(c), fmi2OK, "fmi2EnterInitializationMode", NULL);
+    expect(fmi.ExitInitializationMode(c), fmi2OK, "fmi2ExitInitializationMode", NULL);
+    expect(fmi.GetReal(c, vr, n, values), fmi2OK, "fmi2GetReal after initialisation", NULL);
+    long steps = 0;
+    for (double t = 0.0; t < stop; t += step) { /* the clock added up, as the Compliance Checker does */
+        fmi2Status status = fmi.DoStep(c, t, step, fmi2True);
+        if (status != fmi2OK) {
+            check(0, "fmi2DoStep(%.17g, %g) returned %d", t, step, (int)status);
+            break;
+        }
+        expect(fmi.GetReal(c, vr, n, values), fmi2OK, "fmi2GetReal after a step", NULL);
+        steps++;
+    }
+    expect(fmi.Terminate(c), fmi2OK, "fmi2Terminate", NULL);
+    fmi.FreeInstance(c);
+    printf("steps %ld\n", steps);
+    return 0;
+}
+
+static int bad(const char *dir, const char *model, const char *reals, fmi2ValueReference output,
+               fmi2ValueReference integer, fmi2ValueReference fixed, fmi2ValueReference parameter,
+               double bad_value) {
+    fmi2ValueReference vr[MAX_REALS], huge = 4294967295u, unknown = 100000u;
+    fmi2Real values[MAX_REALS], value = 123.456, before, after;
+    size_t n = parse_references(reals, vr);
+    fmi2ValueReference last = vr[n - 1];
+    fmi2Component c = instantiate(dir, model, "bad");
+    check(c != NULL, "fmi2Instantiate returned NULL");
+    if (c == NULL) {
+        return 1;
+    }
+    /* out of order, before initialisation */
+    expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Error, "fmi2DoStep before initialisation", "fmi2DoStep",
+           "Instantiated", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset after an Error", NULL);
+    expect(fmi.ExitInitializationMode(c), fmi2Error, "fmi2ExitInitializationMode without enter",
+           "fmi2ExitInitializationMode", "Instantiated", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    expect(fmi.GetReal(c, vr, n, values), fmi2Error, "fmi2GetReal before initialisation", "fmi2GetReal", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.ExitInitializationMode(c), fmi2Error, "a second fmi2ExitInitializationMode",
+           "fmi2ExitInitializationMode", "StepComplete", NULL);
+    expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Error, "fmi2DoStep in state Error", "fmi2DoStep", "Error", NULL);
+    expect(fmi.GetReal(c, vr, n, values), fmi2OK, "fmi2GetReal in state Error", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2Error,
+           "fmi2SetupExperiment after initialisation", "fmi2SetupExperiment", "StepComplete", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2OK, "fmi2DoStep", NULL);
+    expect(fmi.Terminate(c), fmi2OK, "fmi2Terminate", NULL);
+    expect(fmi.DoStep(c, 1e-3, 1e-3, fmi2True), fmi2Error, "fmi2DoStep after fmi2Terminate", "fmi2DoStep",
+           "Terminated", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.Terminate(c), fmi2OK, "fmi2Terminate", NULL);
+    expect(fmi.Terminate(c), fmi2Error, "a second fmi2Terminate", "fmi2Terminate", "Terminated", NULL);
+
+    /* value references: nothing is written */
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.GetReal(c, &last, 1, &before), fmi2OK, "fmi2GetReal of the last Real", NULL);
+    expect(fmi.SetReal(c, &huge, 1, &value), fmi2Error, "fmi2SetReal(4294967295)", "4294967295", NULL);
+    expect(fmi.GetReal(c, &last, 1, &after), fmi2OK, "fmi2GetReal in state Error", NULL);
+    check(before == after, "fmi2SetReal(4294967295) changed the last Real from %g to %g", before, after);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.GetReal(c, &unknown, 1, &after), fmi2Error, "fmi2GetReal of an unknown reference", "100000", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.GetReal(c, &integer, 1, &after), fmi2Error, "fmi2GetReal of an Integer", "Integer", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.GetReal(c, &output, 1, &before), fmi2OK, "fmi2GetReal of an output", NULL);
+    expect(fmi.SetReal(c, &output, 1, &value), fmi2Error, "fmi2SetReal of an output", "an output", NULL);
+    expect(fmi.GetReal(c, &output, 1, &after), fmi2OK, "fmi2GetReal in state Error", NULL);
+    check(before == after, "fmi2SetReal of an output changed it from %g to %g", before, after);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.SetReal(c, &fixed, 1, &value), fmi2Error, "fmi2SetReal of a fixed parameter after initialisation",
+           "fixed", "StepComplete", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.GetReal(c, NULL, 1, &after), fmi2Error, "fmi2GetReal with vr NULL", "NULL", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    expect(fmi.SetFMUstate(c, NULL), fmi2Error, "fmi2SetFMUstate(NULL)", "fmi2SetFMUstate", NULL);
+
+    /* a bad parameter makes fmi2ExitInitializationMode fail */
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    expect(fmi.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK, "fmi2SetupExperiment", NULL);
+    expect(fmi.EnterInitializationMode(c), fmi2OK, "fmi2EnterInitializationMode", NULL);
+    expect(fmi.SetReal(c, &parameter, 1, &bad_value), fmi2OK, "fmi2SetReal of a parameter", NULL);
+    expect(fmi.ExitInitializationMode(c), fmi2Error, "fmi2ExitInitializationMode with a bad parameter",
+           "invalid parameters", NULL);
+
+    /* a forced fmi2Fatal (a corrupt serialized state makes the model raise), then every call is Fatal */
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    fmi2FMUstate state = NULL, restored = NULL;
+    size_t size = 0;
+    expect(fmi.GetFMUstate(c, &state), fmi2OK, "fmi2GetFMUstate", NULL);
+    expect(fmi.SerializedFMUstateSize(c, state, &size), fmi2OK, "fmi2SerializedFMUstateSize", NULL);
+    char *bytes = calloc(size, 1);
+    expect(fmi.SerializeFMUstate(c, state, bytes, size), fmi2OK, "fmi2SerializeFMUstate", NULL);
+    expect(fmi.SerializeFMUstate(c, state, bytes, size + 1), fmi2Error, "fmi2SerializeFMUstate, wrong size",
+           "bytes", NULL);
+    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
+    initialise(c);
+    memset(bytes + 5, '}', size - 5);
+    expect(fmi.DeSerializeFMUstate(c, bytes, size, &restored), fmi2Fatal, "fmi2DeSerializeFMUstate of garbage",
+           NULL);
+    for (int i = 0; i < 3; i++) {
+        expect(fmi.GetReal(c, vr, n, values), fmi2Fatal, "fmi2GetReal after fmi2Fatal", NULL);
+        expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Fatal, "fmi2DoStep after fmi2Fatal", NULL);
+        expect(fmi.SetReal(c, vr, 1, &value), fmi2Fatal, "fmi2SetReal after fmi2Fatal", NULL);
+        expect(fmi.FreeFMUstate(c, &state), fmi2Fatal, "fmi2FreeFMUstate after fmi2Fatal", NULL);
+        expect(fmi.Reset(c), fmi2Fatal, "fmi2Reset after fmi2Fatal", NULL);
+        expect(fmi.Terminate(c), fmi2Fatal, "fmi2Terminate after fmi2Fatal", NULL);
+    }
+    free(bytes);
+    fmi.FreeInstance(c);
+    fmi.FreeInstance(c); /* a repeated fmi2FreeInstance corrupts nothing */
+
+    /* an instance freed twice after a normal run, and a second one that still works */
+    fmi2Component a = instantiate(dir, model, "a");
+    check(a != NULL, "a second fmi2Instantiate returned NULL");
+    if (a != NULL) {
+        initialise(a);
+        fmi2FMUstate kept = NULL;
+        expect(fmi.GetFMUstate(a, &kept), fmi2OK, "fmi2GetFMUstate", NULL);
+        expect(fmi.FreeFMUstate(a, &kept), fmi2OK, "fmi2FreeFMUstate", NULL);
+        expect(fmi.DoStep(a, 0.0, 1e-3, fmi2True), fmi2OK, "fmi2DoStep", NULL);
+        expect(fmi.Terminate(a), fmi2OK, "fmi2Terminate", NULL);
+        fmi.FreeInstance(a);
+        fmi.FreeInstance(a);
+    }
+    fmi.FreeInstance(NULL);
+    printf("%d checks, %d failures\n", checks, failures);
+    return failures != 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 4) {
+        fprintf(stderr, "usage: fmi_host DIR MODEL run STOP STEP REALS | bad REALS OUTPUT INTEGER FIXED PARAMETER VALUE\n");
+        return 2;
+    }
+    char path[4200];
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
+    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (library == NULL) {
+        fprintf(stderr, "cannot load %s: %s\n", path, dlerror());
+        return 1;
+    }
+#define LOAD(name)                                                                                            \
+    if ((fmi.name = (fmi2##name##TYPE *)dlsym(library, "fmi2" #name)) == NULL) {                             \
+        fprintf(stderr, "%s has no fmi2" #name "\n", path);                                                   \
+        return 1;                                                                                             \
+    }
+    LOAD(Instantiate) LOAD(FreeInstance) LOAD(SetupExperiment) LOAD(EnterInitializationMode)
+    LOAD(ExitInitializationMode) LOAD(Terminate) LOAD(Reset) LOAD(GetReal) LOAD(SetReal) LOAD(GetInteger)
+    LOAD(DoStep) LOAD(GetFMUstate) LOAD(SetFMUstate) LOAD(FreeFMUstate) LOAD(SerializedFMUstateSize)
+    LOAD(SerializeFMUstate) LOAD(DeSerializeFMUstate)
+#undef LOAD
+    int status;
+    if (strcmp(argv[3], "run") == 0 && argc == 7) {
+        status = run(argv[1], argv[2], atof(argv[4]), atof(argv[5]), argv[6]);
+    } else if (strcmp(argv[3], "bad") == 0 && argc == 10) {
+        status = bad(argv[1], argv[2], argv[4], (fmi2ValueReference)atol(argv[5]), (fmi2ValueReference)atol(argv[6]),
+                     (fmi2ValueReference)atol(argv[7]), (fmi2ValueReference)atol(argv[8]), atof(argv[9]));
+    } else {
+        fprintf(stderr, "bad arguments\n");
+        return 2;
+    }
+    dlclose(library);
+    return status || failures != 0;
+}
