@@ -43,7 +43,6 @@ class FmuRecipe:
     packages: tuple[str, ...]
     slave_class: str
     requirements: tuple[str, ...]
-    variable_step_size: bool
 
     def slave(self) -> type:
         """The slave class (from the installed sources) whose ``VARIABLES`` describe the FMU."""
@@ -51,10 +50,9 @@ class FmuRecipe:
         return getattr(importlib.import_module(module), name)
 
 
-PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave",
-                  (), variable_step_size=True)
+PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave", ())
 CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
-                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",), variable_step_size=False)
+                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",))
 RECIPES = (PLANT, CONTROLLER)
 
 
@@ -107,7 +105,7 @@ def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: F
     try:
         return FmuBuilder.build_FMU(
             script, dest=out, project_files=project_files,
-            canHandleVariableCommunicationStepSize=recipe.variable_step_size,
+            canHandleVariableCommunicationStepSize=True,  # both FMUs take any step size
             canGetAndSetFMUstate=True, canSerializeFMUstate=True,
         )
     finally:

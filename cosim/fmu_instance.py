@@ -106,16 +106,16 @@ class FmuInstance:
     # --- lifecycle ----------------------------------------------------------------------------------------
     def initialize(self, start_time: float, stop_time: float | None, start_values: dict[str, Any]) -> None:
         """setupExperiment, start values, enterInitializationMode (exit is left to the caller)."""
-        fmu = self.fmu
-        self.check(fmu.fmi2SetupExperiment(self.component, 0, 0.0, start_time,
+        dll = self.fmu.dll  # the raw functions: fmpy's wrappers raise their own exception on an Error
+        self.check(dll.fmi2SetupExperiment(self.component, 0, 0.0, start_time,
                                            int(stop_time is not None), stop_time or 0.0), "setupExperiment")
         self.set(start_values)
-        self.check(fmu.fmi2EnterInitializationMode(self.component), "enterInitializationMode")
+        self.check(dll.fmi2EnterInitializationMode(self.component), "enterInitializationMode")
 
     def exit_initialization(self) -> None:
         """exitInitializationMode; an Error message logged during it counts as a failure too."""
         since = len(self.messages)
-        self.check(self.fmu.fmi2ExitInitializationMode(self.component), "exitInitializationMode")
+        self.check(self.fmu.dll.fmi2ExitInitializationMode(self.component), "exitInitializationMode")
         errors = [m for m in self.messages[since:] if m.status >= FMI2_ERROR]
         if errors:
             raise FmuCallError(f"{self.name}: exitInitializationMode logged an error: {errors[-1].text}")
@@ -126,7 +126,7 @@ class FmuInstance:
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
-        self.check(self.fmu.fmi2Reset(self.component), "reset")
+        self.check(self.fmu.dll.fmi2Reset(self.component), "reset")
 
     def close(self) -> None:
         """Terminate (if possible), free the instance and remove the extracted files."""

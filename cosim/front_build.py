@@ -33,8 +33,8 @@ INNER_LIBRARY = "pythonfmu-export.so"
 """pythonfmu's binary, beside the front (the name ``fmi_front.c`` loads)."""
 PROBE = "find_python.py"
 """The interpreter probe in the FMU's ``resources/`` (the path ``fmi_front.c`` runs)."""
-CFLAGS = ("-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wno-format-truncation",
-          "-Wl,--build-id=none")
+CFLAGS = ("-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
+          "-Wno-format-truncation", "-Wl,--build-id=none")
 
 _TYPES = {"Real": "REAL", "Integer": "INTEGER", "Boolean": "BOOLEAN", "String": "STRING"}
 _CAUSALITIES = {"parameter": "PARAMETER", "calculatedParameter": "CALCULATED_PARAMETER", "input": "INPUT",

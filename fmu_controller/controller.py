@@ -127,23 +127,21 @@ class ControllerConfig:
         return found
 
 
-STEP_TOLERANCE = 1e-9
-"""Relative tolerance on a communication step being a whole number of samples."""
+GRID_TOLERANCE = 1e-6
+"""Fraction of T_s by which a step's ends may miss a grid point and still count as on it (host rounding)."""
 
 
 def sample_times(start_time: float, current_time: float, step_size: float, T_s: float) -> list[float]:
-    """The sample instants (s) inside the communication step [current_time, current_time + step_size].
+    """The sample instants (s) inside the communication step [current_time, current_time + step_size).
 
-    The samples lie on the experiment's grid start_time + k T_s, k counted from the start: a host that
-    adds up its clock step by step (and so drifts by rounding) still gets the same instants. A step that
-    is not a whole number of samples raises ValueError with a message naming T_s.
+    The samples are the points start_time + k T_s of the experiment's grid, k counted from the start, that
+    fall inside the step; an end within GRID_TOLERANCE * T_s of a grid point counts as on it. So a host that
+    adds up its clock step by step (and drifts by rounding) gets the same instants, a step of n T_s from a
+    grid point runs exactly n samples, and a step shorter than T_s may run none (the outputs are held).
     """
-    n = round(step_size / T_s)
-    if n < 1 or abs(step_size - n * T_s) > STEP_TOLERANCE * step_size:
-        raise ValueError(f"communicationStepSize = {step_size!r} s is not an integer multiple of the "
-                         f"sample time T_s = {T_s!r} s")
-    k = round((current_time - start_time) / T_s)
-    return [start_time + (k + i) * T_s for i in range(n)]
+    first = math.ceil((current_time - start_time) / T_s - GRID_TOLERANCE)
+    end = math.ceil((current_time + step_size - start_time) / T_s - GRID_TOLERANCE)
+    return [start_time + k * T_s for k in range(max(first, 0), end)]
 
 
 class ControllerCore:

@@ -1,9 +1,11 @@
 """FMI 2.0 co-simulation adapter of the TRAS controller (:class:`fmu_controller.controller.ControllerCore`).
 
-Sampling: a communication step of T_s runs one sample at the step's start time with the measurement
-inputs set before the call; a step of n T_s (integer n) runs n samples at t, t + T_s, ... with those held
-inputs; any other step size is discarded with a message naming T_s. The EKF starts at
-exitInitializationMode from the inputs phi_m, psi_m present then.
+Sampling: the controller samples on the experiment's grid start + k T_s (start from fmi2SetupExperiment).
+A communication step [t, t + h) of any size runs the samples of the grid that fall inside it, in order,
+with the measurement inputs set before the call; between samples the outputs are held. So a step of T_s
+runs one sample at t, a step of n T_s runs n samples, and a step shorter than T_s runs one or none
+(:func:`fmu_controller.controller.sample_times`). The EKF starts at exitInitializationMode from the inputs
+phi_m, psi_m present then.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import math
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, output, param
+from fmu_plant.fmi_slave import DeclaredSlave, Var, input_var, output, param
 from fmu_plant.parameters import TrasParameters
 from fmu_plant.slave import PHYSICAL_PARAMETERS
 
@@ -161,10 +163,7 @@ class ControllerSlave(DeclaredSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         core = self.core
-        try:
-            times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
-        except ValueError as error:
-            raise SlaveFailure(str(error)) from None
+        times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
         reference = None
         if self.use_reference_inputs:
             reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)

@@ -334,5 +334,6 @@ def test_sample_instants_stay_on_the_grid_under_a_summed_host_clock() -> None:
         summed += 1e-3
     assert summed != 60.0  # the host clock really drifted
     assert sample_times(0.5, 0.5 + 3e-3, 4e-3, 1e-3) == [0.5 + k * 1e-3 for k in range(3, 7)]
-    with pytest.raises(ValueError, match=r"T_s = 0\.001 s"):
-        sample_times(0.0, 0.0, 1.5e-3, 1e-3)
+    assert sample_times(0.0, 0.0, 1.5e-3, 1e-3) == [0.0, 1e-3]  # any step: the grid samples in [t, t + h)
+    assert sample_times(0.0, 1.5e-3, 0.5e-3, 1e-3) == []  # none inside: the outputs are held
+    assert sample_times(0.0, 1.5e-3, 1.5e-3, 1e-3) == [2e-3]

@@ -10,7 +10,7 @@ import pytest
 from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
 
-from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FMI2_WARNING, FmuInstance
+from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FMI2_WARNING, FmuInstance
 from fmu_controller.controller import ControllerConfig, ControllerCore
 from fmu_plant.plant import PlantConfig, PlantCore
 
@@ -55,7 +55,7 @@ def test_validates_clean(controller_fmu: Path) -> None:
 
 def test_model_description_declares_what_the_issue_asks(controller: FmuInstance) -> None:
     md = controller.model_description
-    assert not md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     for v in md.modelVariables:
         assert v.variability is not None and v.description, v.name
@@ -99,14 +99,32 @@ def test_a_multi_sample_step_equals_single_samples_with_held_measurements(contro
         multi.close()
 
 
-@pytest.mark.parametrize("step", [1.5e-3, 0.5e-3, 2.0000001e-3])
-def test_a_step_that_is_not_a_multiple_of_t_s_is_discarded_naming_t_s(controller: FmuInstance,
-                                                                       step: float) -> None:
-    start(controller)
-    assert controller.do_step(0.0, step) == FMI2_DISCARD
-    assert controller.last_problem() == (f"communicationStepSize = {step!r} s is not an integer multiple of the "
-                                         "sample time T_s = 0.001 s")
-    assert controller.do_step(0.0, 2e-3 * (1 + 1e-12)) == FMI2_OK  # rounding of an integer multiple is fine
+UNEVEN_STEPS = (1.5e-3, 0.5e-3, 3e-3, 0.2e-3, 4.8e-3)
+"""Communication steps (s) that tile every 10 ms: with 2, 0, 3, 1 and 4 grid samples inside them."""
+
+
+def test_any_step_size_runs_the_grid_samples_inside_it(controller_fmu: Path) -> None:
+    """After each uneven step the outputs are those of the last grid sample inside it (held when there is
+    none), bit-identical to stepping at every sample with the same measurements."""
+    single, uneven = FmuInstance(controller_fmu, "single"), FmuInstance(controller_fmu, "uneven")
+    try:
+        for instance in (single, uneven):
+            start(instance, {"t_on": 0.2}, *measurements(0))
+        one_by_one = trajectory(single, 0, 600)
+        port = uneven.real_port(OUTPUTS)
+        t, compared = 0.0, 0
+        for block in range(60):
+            uneven.set(dict(zip(("phi_m", "psi_m"), measurements(10 * block), strict=True)))
+            for h in UNEVEN_STEPS:
+                assert uneven.do_step(t, h) == FMI2_OK
+                t += h  # the clock added up, as the Compliance Checker and ECOS do
+                port.read()
+                assert tuple(port.values) == one_by_one[math.ceil(t / TS - 1e-6) - 1]
+                compared += 1
+        assert compared == 300 and len({row[0] for row in one_by_one}) > 30  # the PWM really moves
+    finally:
+        single.close()
+        uneven.close()
 
 
 @pytest.mark.parametrize("name", ["phi_m", "psi_m"])
@@ -124,10 +142,10 @@ def test_a_nan_measurement_is_discarded_naming_the_variable(controller: FmuInsta
 def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInstance, name: str,
                                                             value: float) -> None:
     controller.initialize(0.0, None, {name: value})
-    assert controller.fmu.fmi2ExitInitializationMode(controller.component) == FMI2_OK  # pythonfmu: no Error
+    assert controller.fmu.dll.fmi2ExitInitializationMode(controller.component) == FMI2_ERROR
     assert f"{name} = {value!r}" in controller.last_problem()
-    assert controller.do_step(0.0, TS) == FMI2_DISCARD
-    assert f"{name} = {value!r}" in controller.last_problem()
+    assert controller.do_step(0.0, TS) == FMI2_ERROR
+    assert controller.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
 def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance) -> None:

@@ -100,7 +100,7 @@ def test_an_fmu_error_stops_the_run_with_one_line_and_keeps_the_results(fmus: Pa
 
 def test_a_bad_parameter_stops_at_initialisation_naming_it(fmus: Path) -> None:
     scenario = load_scenario("paper").with_start_values("plant", {"J_x": -0.001})
-    with pytest.raises(CosimError, match=r"^plant: exitInitializationMode logged an error: .*J_x = -0\.001"):
+    with pytest.raises(CosimError, match=r"^plant: exitInitializationMode returned Error: .*J_x = -0\.001"):
         run_scenario(scenario, fmu_dir=fmus)
 
 

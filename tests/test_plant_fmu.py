@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
 from scipy.integrate import solve_ivp
 
-from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
+from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
 
 OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi"]
@@ -163,10 +163,10 @@ def test_bad_step_size_is_discarded_with_a_named_reason(plant: FmuInstance, step
 @pytest.mark.parametrize(("name", "value"), [("m_m", -0.31), ("J_x", -1.0), ("max_substep", 0.0)])
 def test_impossible_parameter_is_reported_at_initialisation(plant: FmuInstance, name: str, value: float) -> None:
     plant.initialize(0.0, None, {name: value})
-    assert plant.fmu.fmi2ExitInitializationMode(plant.component) == FMI2_OK  # pythonfmu: no fmi2Error here
+    assert plant.fmu.dll.fmi2ExitInitializationMode(plant.component) == FMI2_ERROR
     assert f"{name} = {value!r}" in plant.last_problem()
-    assert plant.do_step(0.0, 1e-3) == FMI2_DISCARD
-    assert f"{name} = {value!r}" in plant.last_problem()
+    assert plant.do_step(0.0, 1e-3) == FMI2_ERROR
+    assert plant.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
 def test_the_packaged_data_matches_shared(shared_dir: Path) -> None:

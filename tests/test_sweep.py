@@ -60,7 +60,7 @@ def test_the_local_pool_records_every_run_and_goes_on_past_failed_ones(local: tu
     for index, row in rows.items():
         if index in FAILING:
             assert row["status"] == "failed" and float(row["plant.m_m"]) < 0.0
-            assert row["reason"] == (f"plant: exitInitializationMode logged an error: invalid parameters: "
+            assert row["reason"] == (f"plant: exitInitializationMode returned Error: invalid parameters: "
                                      f"m_m = {row['plant.m_m']}: must be positive")
             assert all(row[c] == "" for c in METRIC_COLUMNS + CLAIM_COLUMNS) and row["meets_claims"] == "false"
         else:

@@ -20,7 +20,8 @@
    Fatal there). fmi2FreeInstance ignores an instance it does not know, so a repeated call is harmless.
 
    Logging: pythonfmu always logs to the front; messages of status Error and Fatal, and the front's own, always
-   reach the host's logger; the others only with logging on and, if categories were set, in one of them. */
+   reach the host's logger; the others only with logging on and, if categories were set, in one of them.
+   Each message is passed as the logger's format with no arguments, its '%' signs doubled. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -215,9 +216,34 @@ typedef struct Instance {
 
 static Instance *live;
 
+/* Pass text to a logger as its format, with no arguments (hosts that do not format, such as fmpy's, then
+   see the text itself): each '%' doubled, so that hosts that do format print it as it is. */
+static void log_text(fmi2CallbackLogger logger, fmi2ComponentEnvironment environment, fmi2String name,
+                     fmi2Status status, const char *category, const char *text) {
+    if (strchr(text, '%') == NULL) {
+        logger(environment, name, status, category, text);
+        return;
+    }
+    char *escaped = malloc(2 * strlen(text) + 1);
+    if (escaped == NULL) {
+        logger(environment, name, status, category, "(a message with '%%' signs; out of memory to escape them)");
+        return;
+    }
+    char *to = escaped;
+    for (const char *from = text; *from != '\0'; from++) {
+        *to++ = *from;
+        if (*from == '%') {
+            *to++ = '%';
+        }
+    }
+    *to = '\0';
+    logger(environment, name, status, category, escaped);
+    free(escaped);
+}
+
 static void send(const Instance *in, fmi2Status status, const char *category, const char *text) {
     if (in->host.logger != NULL) {
-        in->host.logger(in->host.componentEnvironment, in->name, status, category, "%s", text);
+        log_text(in->host.logger, in->host.componentEnvironment, in->name, status, category, text);
     }
 }
 
@@ -239,7 +265,7 @@ static int wanted(const Instance *in, fmi2Status status, const char *category) {
     return 0;
 }
 
-/* pythonfmu's logger: it passes each message as the format, with no arguments, so it is sent as text. */
+/* pythonfmu's logger: it passes each message as the format, with no arguments, so it is taken as text. */
 static void inner_logger(fmi2ComponentEnvironment environment, fmi2String instance_name, fmi2Status status,
                          fmi2String category, fmi2String message, ...) {
     (void)instance_name;
@@ -335,7 +361,7 @@ const char *fmi2GetVersion(void) {
 }
 
 static void host_log(const fmi2CallbackFunctions *functions, fmi2String name, const char *text) {
-    functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError", "%s", text);
+    log_text(functions->logger, functions->componentEnvironment, name, fmi2Error, "logStatusError", text);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,

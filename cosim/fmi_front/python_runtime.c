@@ -14,9 +14,9 @@
       without signal handlers (the host keeps SIGINT), and never finalised: pythonfmu leaves
       finalisation to whoever started Python, so nothing runs Py_Finalize at exit.
 
-   Under valgrind (its preload libraries in LD_PRELOAD) and with no PYTHONMALLOC set, Python is started with
-   PYTHONMALLOC=malloc, as CPython advises for valgrind: its small-object allocator reads memory that
-   valgrind takes for invalid. */
+   Python keeps its default allocator (PYTHONMALLOC is honoured as in any Python): since CPython 3.10 its
+   small-object allocator finds its arenas through a radix tree and gives valgrind nothing to report,
+   while PYTHONMALLOC=malloc shows CPython 3.11's own use of an uninitialised digit in int.from_bytes. */
 #define _GNU_SOURCE
 #include "python_runtime.h"
 
@@ -104,11 +104,6 @@ static void run_probe(const char *python, const char *probe_script, char *answer
     }
 }
 
-static int under_valgrind(void) {
-    const char *preload = getenv("LD_PRELOAD");
-    return preload != NULL && strstr(preload, "vgpreload") != NULL;
-}
-
 /* Load libpython globally and start it as the interpreter at python. */
 static int start_python(const char *python, const char *library, char *why, size_t size) {
     void *handle = dlopen(library, RTLD_NOW | RTLD_GLOBAL);
@@ -134,14 +129,7 @@ static int start_python(const char *python, const char *library, char *why, size
         return 0;
     }
     set_program_name(program_name);
-    int malloc_for_valgrind = under_valgrind() && getenv("PYTHONMALLOC") == NULL;
-    if (malloc_for_valgrind) {
-        setenv("PYTHONMALLOC", "malloc", 0);
-    }
     initialize(0);
-    if (malloc_for_valgrind) {
-        unsetenv("PYTHONMALLOC");
-    }
     save_thread(); /* release the GIL; pythonfmu takes it with PyGILState_Ensure on every call */
     return 1;
 }
@@ -168,8 +156,9 @@ int python_runtime_ensure(const char *probe_script, const char *recorded_python,
     }
     for (int i = 0; i < count; i++) {
         char label[4200], path[4096], answer[2048], reason[2048];
-        snprintf(label, sizeof label, "%s (%s)", candidates[i][1], candidates[i][0]);
-        if (!find_executable(candidates[i][0], path, sizeof path)) {
+        int found = find_executable(candidates[i][0], path, sizeof path);
+        snprintf(label, sizeof label, "%s (%s)", candidates[i][1], found ? path : candidates[i][0]);
+        if (!found) {
             add_reason(why, why_size, label, "not found");
             continue;
         }
