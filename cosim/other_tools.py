@@ -3,9 +3,10 @@
 - libcosim (libcosimpy, in-process): its fixed-step algorithm from the SSP's ``osp:FixedStepAlgorithm``;
   values from a time-series observer, full precision;
 - ECOS (ecospy, in-process): values read through its API after every step, full precision;
-- the ``ecos`` command-line program, a C++ host: run with ``tras-cosim env``'s exports in a temporary
-  folder (its CSV, named after the archive, lands in the working directory; its unpack folders in
-  ``$TMPDIR``), from an executable copy of the binary the ecospy wheel ships without execute bits.
+- the ``ecos`` command-line program, a C++ host: run with no preload and no Python variables (the FMUs'
+  front finds and starts Python itself) in a temporary folder (its CSV, named after the archive, lands in
+  the working directory; its unpack folders in ``$TMPDIR``), from an executable copy of the binary the
+  ecospy wheel ships without execute bits.
   Its CSV writer prints 6 decimals, so that run is compared at that precision.
 
 All three exchange values Jacobi-style: every component steps on the outputs of the previous step, as
@@ -31,11 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .hostenv import HostEnvError, host_environment
 from .ssp import SspExperiment, read_experiment
 
 RECORDED = ("plant.phi", "plant.psi", "plant.dphi", "plant.dpsi", "controller.u_main", "controller.u_tail")
 """Variables every run records: pitch and azimuth (rad) and rates (rad/s), PWM (1)."""
+PYTHON_EXPORTS = ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")
+"""What a C host once needed for pythonfmu FMUs (``tras-cosim env``); the ``ecos`` program runs without."""
 ECOS_CLI_MIN_STEPS = 10
 """The ``ecos`` program dies of SIGFPE on runs of fewer steps."""
 TOOLS = ("libcosim", "ecos", "ecos-cli")
@@ -92,11 +94,6 @@ def unavailable(tool: str) -> str | None:
         import ecospy  # noqa: F401 - importing loads libecosc, which needs Debian's libtbb12
     except (ImportError, OSError) as error:
         return f"ecospy cannot load (ECOS needs Debian's libtbb12): {error}"
-    if tool == "ecos-cli":
-        try:
-            host_environment()
-        except HostEnvError as error:
-            return f"the ecos program cannot embed this Python: {error}"
     return None
 
 
@@ -235,7 +232,7 @@ def ecos_cli_command(executable: Path, ssp: Path, experiment: SspExperiment, sto
 
 def run_ecos_cli(ssp: Path, stop_time: float | None = None, names: tuple[str, ...] = RECORDED,
                  timeout: float = 600.0) -> ToolRun:
-    """The archive in the ``ecos`` program, with ``tras-cosim env``'s exports; values from its CSV."""
+    """The archive in the ``ecos`` program, with nothing exported for Python; values from its CSV."""
     experiment = read_experiment(ssp)
     stop = experiment.stop_time if stop_time is None else stop_time
     steps = experiment.steps(stop)
@@ -249,7 +246,8 @@ def run_ecos_cli(ssp: Path, stop_time: float | None = None, names: tuple[str, ..
         executable.chmod(0o755)
         config = work / "CsvConfig.xml"
         config.write_text(_csv_config(names))
-        environment = {**os.environ, **host_environment(), "TMPDIR": str(work / "tmp")}
+        environment = {name: value for name, value in os.environ.items() if name not in PYTHON_EXPORTS}
+        environment["TMPDIR"] = str(work / "tmp")
         completed = subprocess.run(ecos_cli_command(executable, ssp, experiment, stop, config), cwd=work,
                                    env=environment, capture_output=True, text=True, timeout=timeout)
         if completed.returncode != 0:
@@ -290,9 +288,7 @@ def _read_ecos_csv(path: Path, experiment: SspExperiment, names: tuple[str, ...]
 
 def _exit_reason(code: int) -> str:
     if code < 0:
-        name = signal.Signals(-code).name
-        hint = " (is libpython preloaded? see 'tras-cosim env')" if name == "SIGSEGV" else ""
-        return f"killed by {name}{hint}"
+        return f"killed by {signal.Signals(-code).name}"
     return f"exit status {code}"
 
 

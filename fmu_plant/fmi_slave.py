@@ -8,7 +8,8 @@ Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which
 input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
 
 - a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
-  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message;
+  variable and the value (the FMU's C front, ``cosim/fmi_front/``, turns it into an fmi2Error return), and
+  every later ``fmi2DoStep`` returns fmi2Discard with the same message;
 - a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
   log message naming the variable and the value;
 - any other failure inside a step is logged with its reason and also returns fmi2Discard.

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy
 import pytest
 
-from cosim import hostenv
 from cosim.cli import main
+from cosim.fmi_front import find_python
 from cosim.hostenv import HostEnvError, export_lines, host_environment, libpython, site_packages
 
 NAMES = ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")
@@ -89,8 +89,8 @@ def test_a_c_program_gets_an_interpreter_that_finds_numpy(tmp_path: Path) -> Non
 def _pretend_static(monkeypatch: pytest.MonkeyPatch, libdir: Path) -> None:
     real = sysconfig.get_config_var
     fake = {"LIBDIR": str(libdir), "MULTIARCH": "x86_64-linux-gnu", "Py_ENABLE_SHARED": 0}
-    monkeypatch.setattr(hostenv, "_mapped_libpython", lambda: None)
-    monkeypatch.setattr(hostenv.sysconfig, "get_config_var", lambda name: fake.get(name, real(name)))
+    monkeypatch.setattr(find_python, "_mapped_libpython", lambda: None)
+    monkeypatch.setattr(find_python.sysconfig, "get_config_var", lambda name: fake.get(name, real(name)))
 
 
 def test_static_interpreter_uses_the_distributions_libpython(monkeypatch: pytest.MonkeyPatch,

@@ -91,7 +91,7 @@ def test_ecos_cli_matches_the_master(ecos_cli: ToolRun, reference: ToolRun) -> N
 
 
 def test_ecos_cli_prints_what_ecos_computes_in_process(ecos_cli: ToolRun, ecos: ToolRun) -> None:
-    """The C++ host, with the preloaded libpython, runs the FMUs exactly as the Python host does."""
+    """The C++ host, with nothing preloaded or exported, runs the FMUs exactly as the Python host does."""
     assert ecos_cli.decimals == 6
     assert max_differences(ecos_cli, ecos) == {name: 0.0 for name in RECORDED}
 
