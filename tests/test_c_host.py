@@ -1,8 +1,9 @@
 """Both FMUs in a C host: ``tests/c_host/fmi_host.c``, compiled with the system C compiler, loads each
-FMU's binary with dlopen and nothing exported (no LD_PRELOAD, PYTHONHOME or PYTHONPATH; PATH without any
-Python), so the FMU's own front finds and starts Python. It runs what the FMU Compliance Checker runs
-(``-k cs -h 0.001 -s 10``: its added-up clock takes a 10 001st step), every misuse of the FMI API with
-its expected status, and a short run under valgrind memcheck, which must report nothing and exit 0."""
+FMU's binary with dlopen and nothing exported (no LD_PRELOAD, PYTHONHOME, PYTHONPATH or TRAS_COSIM_PYTHON;
+PATH cut to the folder of the basic tools), so the FMU's own front finds and starts Python. It runs what
+the FMU Compliance Checker runs (``-k cs -h 0.001 -s 10``: its added-up clock takes a 10 001st step),
+every misuse of the FMI API with its expected status, and a short run under valgrind memcheck, which must
+report nothing and exit 0."""
 
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ BAD_PARAMETER = "m_m"
 
 
 def bare_environment(**extra: str) -> dict[str, str]:
-    """The environment with nothing a pythonfmu FMU used to need, and a PATH with no Python on it."""
+    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder (which
+    may hold the distribution's python3: the interpreter recorded at build time is tried before it)."""
     environment = {k: v for k, v in os.environ.items()
                    if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "TRAS_COSIM_PYTHON", "VIRTUAL_ENV")}
     environment["PATH"] = str(Path(shutil.which("true") or "/bin/true").parent)
