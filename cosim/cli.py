@@ -1,28 +1,38 @@
-"""The ``tras-cosim`` command line.
+"""``tras-cosim``: the INTECO twin rotor (TRAS) and its ISMC + EKF controller as two FMI 2.0 FMUs.
 
-Without a subcommand it is the README's one-liner: build both FMUs, run the ``paper`` and ``robust``
-scenarios into ``results/``, and write the figures and the report. Errors are one line on stderr and a
-non-zero exit status; nothing computed is lost (the results stay on disk).
+Without a command it is the README's one-liner: build both FMUs and the SSP, validate them, run the main
+scenarios into ``results/``, and write each scenario's report and figures and ``results/REPORT.md``.
+Errors are one line on stderr and a non-zero exit status; nothing computed is lost (the results stay on
+disk).
 """
 
 from __future__ import annotations
 
 import argparse
+import re
+import shlex
 import sys
 from pathlib import Path
 
 from .config_errors import ConfigError
 from .master import CosimError
+from .paths import BUILD_HELP, LOOKUP_HELP
 
 DEFAULT_RESULTS = Path("results")
 MAIN_SCENARIOS = ("paper", "robust")
+FMU_DIR_HELP = f"folder holding the FMUs (default: {LOOKUP_HELP})"
 
 
 def cmd_build(args: argparse.Namespace) -> int:
     from .fmu_build import build_all
+    from .paths import artifacts_dir, build_dir
 
-    for path in build_all(args.dest):
+    dest = (args.dest or build_dir()).resolve()
+    for path in build_all(dest):
         print(f"built {path}")
+    if dest != artifacts_dir().resolve():
+        print(f"the other commands read the FMUs in {artifacts_dir()} by default; to use these instead: "
+              f"export TRAS_COSIM_ARTIFACTS={shlex.quote(str(dest))} (or pass --fmu-dir)")
     return 0
 
 
@@ -45,6 +55,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .master import run_scenario
+    from .report import write_report
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -56,6 +67,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     rtf = (scenario.stop_time - scenario.start_time) / result.stepping_seconds
     print(f"{scenario.name}: {result.steps} steps in {result.stepping_seconds:.2f} s "
           f"(real-time factor {rtf:.1f}), results in {out}")
+    if args.no_report:
+        print(f"report and figures: tras-cosim report {shlex.quote(str(out))}")
+    else:
+        print(f"report and figures: {write_report(out)}")
     return 0
 
 
@@ -125,18 +140,20 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
 def cmd_default(args: argparse.Namespace) -> int:
     from .fmu_build import build_all
     from .master import run_scenario
+    from .paths import build_dir
     from .report import write_report, write_summary
     from .scenario import load_scenario
 
-    for path in build_all():
+    fmu_dir = build_dir()
+    for path in build_all(fmu_dir):
         print(f"built {path}")
-    if cmd_validate(argparse.Namespace(dir=None)):
+    if cmd_validate(argparse.Namespace(dir=fmu_dir)):
         return 1
     folders = []
     for name in MAIN_SCENARIOS:
         scenario = load_scenario(name)
         out = DEFAULT_RESULTS / name
-        result = run_scenario(scenario, out, progress=not args.quiet, keep=False)
+        result = run_scenario(scenario, out, fmu_dir=fmu_dir, progress=not args.quiet, keep=False)
         print(f"{name}: {result.steps} steps in {result.stepping_seconds:.2f} s, results in {out}")
         print(f"report: {write_report(out)}")
         folders.append(out)
@@ -146,46 +163,75 @@ def cmd_default(args: argparse.Namespace) -> int:
     return 0 if all_met else 1
 
 
+def _plain(text: str) -> str:
+    """Docstring text for the terminal: ``literal`` markup dropped."""
+    return re.sub(r"``(.+?)``", r"\1", text)
+
+
+def _listing(scenarios: str, campaigns: str) -> str:
+    """The epilog of ``tras-cosim --help``: what is built in and where the FMUs come from."""
+    return "\n".join([
+        f"built-in scenarios: {scenarios} (run SCENARIO also takes a scenario TOML file)",
+        f"built-in campaigns: {campaigns} (sweep CAMPAIGN also takes a campaign TOML file)",
+        f"main scenarios (run without a command): {', '.join(MAIN_SCENARIOS)}",
+        f"FMUs are read from {LOOKUP_HELP}.",
+        "'tras-cosim COMMAND --help' describes each command.",
+    ])
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tras-cosim", description=__doc__.splitlines()[0])
+    """The command line; the built-in scenarios and campaigns it lists are the package's data files."""
+    from .scenario import builtin_scenarios
+    from .sweep.campaign import CAMPAIGN_DIR
+
+    scenarios = ", ".join(builtin_scenarios())
+    campaigns = ", ".join(sorted(path.stem for path in CAMPAIGN_DIR.glob("*.toml")))
+    parser = argparse.ArgumentParser(prog="tras-cosim", description=_plain(__doc__),
+                                     epilog=_listing(scenarios, campaigns),
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     parser.set_defaults(handler=cmd_default)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    p = sub.add_parser("build", help="build both FMUs into artifacts/")
-    p.add_argument("--dest", type=Path, default=None, help="output folder (default: artifacts/)")
+    p = sub.add_parser("build", help="build both FMUs and the SSP (never into the installed package)",
+                       description=f"Build both FMUs and TrasClosedLoop.ssp from the sources into --dest, by "
+                                   f"default into {BUILD_HELP}.")
+    p.add_argument("--dest", type=Path, default=None, help="output folder (default: see above)")
     p.set_defaults(handler=cmd_build)
 
-    p = sub.add_parser("run", help="run a scenario (built-in name or TOML path)")
-    p.add_argument("scenario")
+    p = sub.add_parser("run", help="run a scenario, then write its report and figures")
+    p.add_argument("scenario", metavar="SCENARIO", help=f"a built-in scenario ({scenarios}) or a scenario TOML file")
     p.add_argument("--out", type=Path, default=None, help="results folder (default: results/NAME)")
-    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
-    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
+                   help="coupling order (default: the scenario's)")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
+    p.add_argument("--no-report", action="store_true",
+                   help="results only: no report.md and figures (write them later with 'tras-cosim report DIR')")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=cmd_run)
 
     p = sub.add_parser("report", help="figures and a Markdown report from results folders")
-    p.add_argument("dirs", nargs="+")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="a results folder written by 'tras-cosim run'")
     p.set_defaults(handler=cmd_report)
 
     p = sub.add_parser("validate", help="fmpy validate both FMUs")
-    p.add_argument("--dir", type=Path, default=None)
+    p.add_argument("--dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.set_defaults(handler=cmd_validate)
 
     p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.set_defaults(handler=cmd_bench)
 
     p = sub.add_parser("sweep", help="a robustness campaign (built-in name or TOML path), resumable")
-    p.add_argument("campaign")
+    p.add_argument("campaign", metavar="CAMPAIGN", help=f"a built-in campaign ({campaigns}) or a campaign TOML file")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/sweeps/NAME)")
     engine = p.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     engine.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a running Dask scheduler")
     engine.add_argument("--dask-local", type=int, default=None, metavar="N", help="a Dask LocalCluster of N workers")
-    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=cmd_sweep)
 
@@ -196,12 +242,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tool", action="append", choices=("libcosim", "ecos", "ecos-cli"),
                    help="a tool to run (repeatable; default: all three)")
     p.add_argument("--stop-time", type=float, default=None, help="s (default: the archive's, 60)")
-    p.add_argument("--ssp", type=Path, default=None, help="the archive (default: artifacts/TrasClosedLoop.ssp)")
+    p.add_argument("--ssp", type=Path, default=None,
+                   help=f"the archive (default: TrasClosedLoop.ssp in the FMU folder: {LOOKUP_HELP})")
     p.set_defaults(handler=cmd_other_tools)
 
-    p = sub.add_parser("crosscheck", help="FMI cross-check material for both FMUs into artifacts/cross-check")
-    p.add_argument("--dest", type=Path, default=None, help="repository root (default: artifacts/cross-check)")
-    p.add_argument("--fmu-dir", type=Path, default=None, help="where the FMUs are (default: artifacts/)")
+    p = sub.add_parser("crosscheck", help="FMI cross-check material for both FMUs")
+    p.add_argument("--dest", type=Path, default=None,
+                   help="repository root (default: cross-check/ in the build folder, see 'build --help')")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.set_defaults(handler=cmd_crosscheck)
     return parser
 

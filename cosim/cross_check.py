@@ -26,7 +26,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv, write_csv
 
 from .master import run_scenario
-from .paths import artifacts_dir
+from .paths import artifacts_dir, build_dir
 from .scenario import Scenario, load_scenario
 from .system import SystemDescription, load_system
 
@@ -44,8 +44,9 @@ REFERENCE_OUTPUTS = {
 
 
 def default_root() -> Path:
-    """``artifacts/cross-check``, the repository root the material is laid out in."""
-    return artifacts_dir() / "cross-check"
+    """``cross-check`` in the build folder (:func:`cosim.paths.build_dir`, the checkout's ``artifacts/``
+    there), the repository root the material is laid out in."""
+    return build_dir() / "cross-check"
 
 
 def model_dir(root: Path, model_name: str) -> Path:

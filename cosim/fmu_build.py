@@ -26,7 +26,7 @@ from xml.etree import ElementTree as ET
 from pythonfmu import FmuBuilder
 
 from .archive import read_zip, reproducible_zip
-from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, artifacts_dir
+from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, build_dir
 from .units import UNIT_EXPONENTS
 
 ENTRY_DIR = Path(__file__).resolve().parent / "fmu_entry"
@@ -58,11 +58,11 @@ RECIPES = (PLANT, CONTROLLER)
 
 
 def build_all(dest: Path | None = None) -> list[Path]:
-    """Build both FMUs into ``dest`` (default: the artifacts folder), then the closed loop's SSP archive
-    from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
+    """Build both FMUs into ``dest`` (default: :func:`cosim.paths.build_dir`, never the installed package),
+    then the closed loop's SSP archive from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
     from .ssp import write_ssp
 
-    dest = artifacts_dir() if dest is None else Path(dest)
+    dest = build_dir() if dest is None else Path(dest)
     fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
     return [*fmus, write_ssp(dest)]
 

@@ -7,6 +7,9 @@ Definitions (after the controller's activation time t_on only):
   every move of either axis and the 3 s after it count as transient;
 - largest steady-state error: max |e| over the steady-state samples;
 - largest transient error: max |e| over all other samples after t_on;
+- a metric whose window has no samples is NaN and the claim on it does not apply (a short run may have no
+  3 s stretch of constant references after t_on, so no steady state); the verdict covers only the claims
+  that apply;
 - RMS error: root mean square of e over all samples after t_on;
 - control effort: RMS of each PWM command after t_on, and its mean absolute change per sample (a
   chattering measure).
@@ -14,6 +17,7 @@ Definitions (after the controller's activation time t_on only):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +30,7 @@ METRIC_DEFINITIONS = (
     f"either axis and the {SETTLE_SECONDS:g} s after it are transient",
     "largest steady-state error: max |e| over the steady-state samples",
     "largest transient error: max |e| over the transient samples",
+    "a claim whose metric has no samples does not apply (n/a); the verdict covers the claims that apply",
     "RMS error: root mean square of e over all samples after t_on",
     "control effort: RMS of each PWM command after t_on, and its mean absolute change per sample "
     "(a chattering measure)",
@@ -36,18 +41,19 @@ AXES = (("phi", "azimuth"), ("psi", "pitch"))
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper, as a bound on one metric."""
+    """One claim of the paper, as a bound on one metric taken over the ``window`` (steady or transient)."""
 
     metric: str
     bound: float
     text: str
+    window: str
 
 
 PAPER_CLAIMS = (
-    Claim("steady_max_phi", 0.02, "largest steady-state azimuth error below 0.02 rad"),
-    Claim("steady_max_psi", 0.02, "largest steady-state pitch error below 0.02 rad"),
-    Claim("transient_max_phi", 0.25, "largest transient azimuth error at most 0.25 rad"),
-    Claim("transient_max_psi", 0.1, "largest transient pitch error at most 0.1 rad"),
+    Claim("steady_max_phi", 0.02, "largest steady-state azimuth error below 0.02 rad", "steady"),
+    Claim("steady_max_psi", 0.02, "largest steady-state pitch error below 0.02 rad", "steady"),
+    Claim("transient_max_phi", 0.25, "largest transient azimuth error at most 0.25 rad", "transient"),
+    Claim("transient_max_psi", 0.1, "largest transient pitch error at most 0.1 rad", "transient"),
 )
 """Butt and Aschemann, Section 6."""
 
@@ -67,40 +73,62 @@ def steady_state_mask(time: np.ndarray, references: list[np.ndarray], t_on: floa
 
 def tracking_metrics(columns: list[str], data: np.ndarray, t_on: float,
                      settle: float = SETTLE_SECONDS) -> dict[str, float]:
-    """The metrics defined in this module's docstring, keyed ``steady_max_phi``, ``rms_psi``, ..."""
+    """The metrics defined in this module's docstring, keyed ``steady_max_phi``, ``rms_psi``, ..., and the
+    sample counts of both windows, ``samples_steady`` and ``samples_transient``."""
     col = {name: data[:, i] for i, name in enumerate(columns)}
     time = col["time"]
     active = time >= t_on - 1e-9
     steady = steady_state_mask(time, [col["controller.phi_ref"], col["controller.psi_ref"]], t_on, settle)
     transient = active & ~steady
     metrics: dict[str, float] = {"t_on": t_on, "settle": settle,
-                                 "steady_seconds": float(np.count_nonzero(steady)) * _step(time)}
+                                 "steady_seconds": float(np.count_nonzero(steady)) * _step(time),
+                                 "samples_steady": int(np.count_nonzero(steady)),
+                                 "samples_transient": int(np.count_nonzero(transient))}
     for axis, _ in AXES:
         error = np.abs(col[f"plant.{axis}"] - col[f"controller.{axis}_ref"])
-        metrics[f"steady_max_{axis}"] = float(error[steady].max()) if steady.any() else float("nan")
-        metrics[f"transient_max_{axis}"] = float(error[transient].max()) if transient.any() else 0.0
-        metrics[f"rms_{axis}"] = float(np.sqrt(np.mean(error[active] ** 2)))
+        metrics[f"steady_max_{axis}"] = _reduce(np.max, error[steady])
+        metrics[f"transient_max_{axis}"] = _reduce(np.max, error[transient])
+        metrics[f"rms_{axis}"] = _reduce(_rms, error[active])
     for rotor in ("main", "tail"):
         u = col[f"controller.u_{rotor}"][active]
-        metrics[f"effort_rms_u_{rotor}"] = float(np.sqrt(np.mean(u**2)))
-        metrics[f"effort_mean_du_{rotor}"] = float(np.mean(np.abs(np.diff(u)))) if u.size > 1 else 0.0
+        metrics[f"effort_rms_u_{rotor}"] = _reduce(_rms, u)
+        metrics[f"effort_mean_du_{rotor}"] = _reduce(np.mean, np.abs(np.diff(u)))
     return metrics
+
+
+def _rms(values: np.ndarray) -> float:
+    return np.sqrt(np.mean(values**2))
+
+
+def _reduce(function, values: np.ndarray) -> float:
+    """``function(values)`` as a float, NaN when there are no samples."""
+    return float(function(values)) if values.size else float("nan")
 
 
 def _step(time: np.ndarray) -> float:
     return float(time[1] - time[0]) if time.size > 1 else 0.0
 
 
-def claim_results(metrics: dict[str, float]) -> list[tuple[Claim, float, bool]]:
-    """Each paper claim with our value and whether it holds (a NaN value does not)."""
+def claim_results(metrics: dict[str, float]) -> list[tuple[Claim, float, bool | None]]:
+    """Each paper claim with our value and whether it holds: ``None`` when it does not apply (its window has
+    no samples and the value is NaN; :func:`not_applicable_reason` says why). A non-finite value from
+    samples holds no claim."""
     results = []
     for claim in PAPER_CLAIMS:
         value = metrics[claim.metric]
-        holds = bool(np.isfinite(value) and value <= claim.bound)
-        results.append((claim, value, holds))
+        applies = metrics[f"samples_{claim.window}"] > 0
+        results.append((claim, value, bool(math.isfinite(value) and value <= claim.bound) if applies else None))
     return results
 
 
+def not_applicable_reason(claim: Claim, metrics: dict[str, float]) -> str:
+    """Why ``claim`` has no samples in a run with these metrics (only ``settle`` is read)."""
+    if claim.window == "steady":
+        return f"no window where both references were constant for {metrics['settle']:g} s"
+    return "no sample after the controller's activation time t_on"
+
+
 def meets_claims(metrics: dict[str, float]) -> bool:
-    """True when every paper claim holds."""
-    return all(holds for _, _, holds in claim_results(metrics))
+    """True when at least one paper claim applies and every claim that applies holds."""
+    applying = [holds for _, _, holds in claim_results(metrics) if holds is not None]
+    return bool(applying) and all(applying)

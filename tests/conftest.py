@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from cosim.cli import main
 from cosim.fmu_build import CONTROLLER, PLANT, build_fmu
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
@@ -36,3 +40,29 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip("../shared is not present (a user's clone): nothing to compare against")
     return SHARED
+
+
+@dataclass(frozen=True)
+class MainJob:
+    """One run of the README's one-liner: its folder (``artifacts/``, ``results/``), exit status and output."""
+
+    folder: Path
+    status: int
+    stdout: str
+
+    @property
+    def results(self) -> Path:
+        return self.folder / "results"
+
+
+@pytest.fixture(scope="session")
+def main_job(tmp_path_factory: pytest.TempPathFactory) -> MainJob:
+    """``tras-cosim`` without a command, run once per session in an empty folder with the FMUs built into its
+    ``artifacts/``: every test of the main scenarios' results reads these runs instead of running again."""
+    folder = tmp_path_factory.mktemp("main-job")
+    output = io.StringIO()
+    with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(output):
+        patch.setenv("TRAS_COSIM_ARTIFACTS", str(folder / "artifacts"))
+        patch.chdir(folder)
+        status = main(["-q"])
+    return MainJob(folder, status, output.getvalue())

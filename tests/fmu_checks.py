@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+import zipfile
 from collections.abc import Callable
 from typing import Any
 
@@ -20,3 +22,14 @@ def continuations_from_saved_state(instance: FmuInstance, run_on: Callable[[], A
     from_bytes = run_on()
     fmu.freeFMUstate(state)
     return first, again, from_bytes
+
+
+def archive_contents(data: bytes) -> dict[str, bytes]:
+    """A zip archive's entries by name, archives inside it (.fmu) opened too: independent of zlib's bytes."""
+    with zipfile.ZipFile(io.BytesIO(data)) as archive:
+        found = {}
+        for name in sorted(archive.namelist()):
+            entry = archive.read(name)
+            found.update({f"{name}!{inner}": value for inner, value in archive_contents(entry).items()}
+                         if name.endswith(".fmu") else {name: entry})
+        return found

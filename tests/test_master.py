@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import MainJob
 
-from cosim.cli import main
+from cosim.cli import MAIN_SCENARIOS, main
 from cosim.config_errors import ConfigError
 from cosim.master import CosimError, run_scenario
 from cosim.metrics import claim_results, meets_claims, tracking_metrics
@@ -53,21 +54,63 @@ def test_jacobi_delays_the_pwm_by_exactly_one_sample(fmus: Path) -> None:
     assert 1e-7 < gap < 2e-3  # visible, and bounded: 1 ms of extra loop delay
 
 
-@pytest.mark.parametrize("name", ["paper", "robust"])
-def test_scenarios_meet_the_papers_claims(fmus: Path, tmp_path: Path, name: str) -> None:
-    assert main(["run", name, "--out", str(tmp_path), "--fmu-dir", str(fmus), "-q"]) == 0
-    assert main(["report", str(tmp_path)]) == 0
-    run = read_run(tmp_path)
+@pytest.mark.parametrize("name", MAIN_SCENARIOS)
+def test_scenarios_meet_the_papers_claims(main_job: MainJob, name: str) -> None:
+    folder = main_job.results / name
+    run = read_run(folder)
     metrics = tracking_metrics(run.columns, run.data, run.t_on)
     for claim, value, holds in claim_results(metrics):
         assert holds, f"{claim.text}: {value}"
     assert meets_claims(metrics)
     assert metrics["steady_seconds"] > 5.0 and metrics["transient_max_phi"] > 0.0
-    report = (tmp_path / "report.md").read_text()
-    assert "the paper's claims are all met" in report
+    report = (folder / "report.md").read_text()
+    assert "**Verdict: the paper's claims are all met.**" in report
     for figure in ("fig06_azimuth_tracking", "fig07_pitch_tracking", "fig08_tracking_errors",
                    "fig09_control_inputs", "fig10_angular_velocities", "fig11_disturbance_torques"):
-        assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
+        assert (folder / f"{figure}.png").stat().st_size > 10_000
+
+
+def test_a_run_without_steady_state_says_which_claims_do_not_apply(fmus: Path, tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    scenario = tmp_path / "short.toml"  # the paper's start: the pitch moves at 6-10 s, the azimuth at 12-17 s
+    scenario.write_text("stop_time = 9.0\n[start_values.plant]\nencoder_counts = 4096\n")
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out), "--fmu-dir", str(fmus), "--no-report", "-q"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"report and figures: tras-cosim report {out}"
+    assert not (out / "report.md").exists()
+    run = read_run(out)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    holds = {claim.metric: h for claim, _, h in claim_results(metrics)}
+    assert holds == {"steady_max_phi": None, "steady_max_psi": None, "transient_max_phi": True,
+                     "transient_max_psi": True}
+    assert math.isnan(metrics["steady_max_phi"]) and metrics["samples_steady"] == 0 and meets_claims(metrics)
+    assert main(["report", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    assert ("**Verdict: the 2 claims of the paper that apply are all met; the steady-state claims do not apply "
+            "(no window where both references were constant for 3 s).**") in report
+    assert report.count("| n/a | not applicable: no window where both references were constant for 3 s |") == 2
+    assert "NOT" not in report and "nan" not in report
+
+
+def test_a_run_before_t_on_has_no_claim_that_applies(fmus: Path, tmp_path: Path) -> None:
+    run_scenario(replace(load_scenario("paper"), stop_time=1.0), tmp_path, fmu_dir=fmus)
+    run = read_run(tmp_path)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    assert [holds for _, _, holds in claim_results(metrics)] == [None] * 4 and not meets_claims(metrics)
+    assert main(["report", str(tmp_path)]) == 0
+    assert "**Verdict: no claim of the paper applies (steady-state: no window where both references were " \
+           "constant for 3 s; transient: no sample after the controller's activation time t_on).**" in \
+           (tmp_path / "report.md").read_text()
+
+
+def test_the_figure_notes_explain_the_sawtooth_and_the_lumped_estimate(main_job: MainJob) -> None:
+    paper, robust = ((main_job.results / name / "report.md").read_text() for name in ("paper", "robust"))
+    for report in (paper, robust):
+        assert "*Fig. 8:* One encoder count is 2π/4096 = 1.53 mrad." in report
+        assert "within about ± half a count (±0.77 mrad, the shaded band)" in report
+    assert "This plant differs from the model in m_m, m_t, m_cw, J_x, J_z, c_phi, c_psi, thrust_scale_main, " \
+           "thrust_scale_tail, so the gap between the estimate and the injected torque is that model error" in robust
+    assert "This plant differs" not in paper and "*Fig. 11:* z_phi_hat and z_psi_hat are the EKF's estimates" in paper
 
 
 def test_results_follow_the_cross_check_csv_conventions(fmus: Path, tmp_path: Path) -> None:
@@ -131,14 +174,13 @@ def test_an_unknown_start_value_is_named(fmus: Path) -> None:
         run_scenario(scenario, fmu_dir=fmus)
 
 
-def test_the_readme_one_liner_builds_validates_runs_and_reports(tmp_path: Path,
-                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TRAS_COSIM_ARTIFACTS", str(tmp_path / "artifacts"))
-    monkeypatch.chdir(tmp_path)
-    assert main(["-q"]) == 0
-    assert {p.name for p in (tmp_path / "artifacts").iterdir()} >= {"TrasPlant.fmu", "TrasController.fmu",
-                                                                     "TrasClosedLoop.ssp"}
-    summary = (tmp_path / "results" / "REPORT.md").read_text()
-    assert summary.count("| yes |") == 2 and "**no**" not in summary
-    for scenario in ("paper", "robust"):
-        assert (tmp_path / "results" / scenario / "results.csv").stat().st_size > 1_000_000
+def test_the_readme_one_liner_builds_validates_runs_and_reports(main_job: MainJob) -> None:
+    assert main_job.status == 0, main_job.stdout
+    assert {p.name for p in (main_job.folder / "artifacts").iterdir()} >= {"TrasPlant.fmu", "TrasController.fmu",
+                                                                          "TrasClosedLoop.ssp"}
+    assert main_job.stdout.count("no problems found") == 2
+    summary = (main_job.results / "REPORT.md").read_text()
+    assert summary.count("| yes |") == len(MAIN_SCENARIOS) and "**no**" not in summary
+    for scenario in MAIN_SCENARIOS:
+        assert (main_job.results / scenario / "results.csv").stat().st_size > 1_000_000
+        assert f"[{scenario}]({scenario}/report.md)" in summary

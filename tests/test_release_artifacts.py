@@ -3,7 +3,6 @@ material that fmpy's validator accepts, requirements that ``pythonfmu deploy`` r
 
 from __future__ import annotations
 
-import io
 import subprocess
 import zipfile
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import pytest
 from fmpy.cross_check.validate_vendor_repo import validate_repo
 from fmpy.util import read_csv, read_ref_opt_file
+from fmu_checks import archive_contents as contents
 from pythonfmu import deploy as pythonfmu_deploy
 
 from cosim.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check
@@ -20,17 +20,6 @@ from cosim.ssp import SSP_NAME, write_ssp
 
 COMMITTED = PROJECT_ROOT / "artifacts"
 REBUILD = "run 'tras-cosim build' and commit artifacts/"
-
-
-def contents(data: bytes) -> dict[str, bytes]:
-    """A zip archive's entries by name, archives inside it (.fmu) opened too: independent of zlib's bytes."""
-    with zipfile.ZipFile(io.BytesIO(data)) as archive:
-        found = {}
-        for name in sorted(archive.namelist()):
-            entry = archive.read(name)
-            found.update({f"{name}!{inner}": value for inner, value in contents(entry).items()}
-                         if name.endswith(".fmu") else {name: entry})
-        return found
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..metrics import PAPER_CLAIMS
+from ..metrics import PAPER_CLAIMS, SETTLE_SECONDS, not_applicable_reason
 from .campaign import Campaign
 from .runner import recipe
 from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows
@@ -52,6 +52,12 @@ def _share(count: int, total: int) -> str:
     return f"{100.0 * count / total:.1f} %" if total else "-"
 
 
+def _applies(row: dict[str, str], claims) -> bool:
+    """Whether any of ``claims`` applies to the run: a failed run counts (it meets none), an ok run where
+    the claim's cell is not empty (empty: its metric had no samples)."""
+    return row["status"] != "ok" or any(row.get(f"claim_{claim.metric}", "") != "" for claim in claims)
+
+
 def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) -> str:
     """The Markdown summary of the finished rows of ``campaign``."""
     ok = [r for r in rows if r["status"] == "ok"]
@@ -63,13 +69,21 @@ def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) 
              f"{scenario.step_size:g} s, {scenario.coupling}), master seed {campaign.seed}. "
              f"{n} of {campaign.runs} runs finished: {len(ok)} ok, {len(failed)} failed. "
              f"Rows: `{TABLE_NAME}`. Any run replays alone: `{recipe(out_dir, 0)}` (run 0).", "",
-             "## Paper claims", "", "A failed run meets no claim.", "",
-             "| claim | runs meeting it | share of finished runs |", "| --- | ---: | ---: |"]
+             "## Paper claims", "",
+             "A failed run meets no claim. A claim does not apply to a run whose metric has no samples (a run "
+             f"with no window where both references were constant for {SETTLE_SECONDS:g} s has no steady "
+             "state); its share counts only the runs it applies to.", "",
+             "| claim | runs meeting it | runs it applies to | share of those |", "| --- | ---: | ---: | ---: |"]
     for claim in PAPER_CLAIMS:
-        count = sum(r.get(f"claim_{claim.metric}") == "true" for r in rows)
-        lines.append(f"| {claim.text} | {count} | {_share(count, n)} |")
-    count = sum(r.get("meets_claims") == "true" for r in rows)
-    lines += [f"| **all claims** | **{count}** | **{_share(count, n)}** |", "",
+        applying = [r for r in rows if _applies(r, (claim,))]
+        count = sum(r.get(f"claim_{claim.metric}") == "true" for r in applying)
+        share = (_share(count, len(applying)) if applying
+                 else f"not applicable: {not_applicable_reason(claim, {'settle': SETTLE_SECONDS})}")
+        lines.append(f"| {claim.text} | {count} | {len(applying)} | {share} |")
+    applying = [r for r in rows if _applies(r, PAPER_CLAIMS)]
+    count = sum(r.get("meets_claims") == "true" for r in applying)
+    share = _share(count, len(applying)) if applying else "not applicable"
+    lines += [f"| **all claims that apply** | **{count}** | **{len(applying)}** | **{share}** |", "",
               "## Metrics of the runs that finished", "",
               "| metric | unit | min | median | 95th percentile | max |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     for column in METRIC_COLUMNS:
@@ -124,7 +138,7 @@ def write_figure(rows: list[dict[str, str]], path: Path, title: str) -> Path:
             ax.hist(values, bins=np.geomspace(values.min() / 1.2, max(values.max(), claim.bound) * 1.2, 40),
                     color="tab:blue", alpha=0.8)
         else:
-            ax.text(0.5, 0.5, "no samples", transform=ax.transAxes, ha="center")
+            ax.text(0.5, 0.5, "not applicable: no run has samples", transform=ax.transAxes, ha="center")
         ax.axvline(claim.bound, color="tab:red", ls="--", label=f"claim: {claim.bound:g} rad")
         ax.set_xscale("log")
         ax.set_xlabel(f"{claim.metric} in rad (log scale)")
