@@ -125,8 +125,8 @@ def figure_notes(run: RunData) -> dict[str, str]:
         counts = run.meta["parameters"]["plant"]["encoder_counts"]
         notes[FIGURES[2][0]] = (
             f"One encoder count is 2π/{counts:g} = {count * 1e3:.2f} mrad. The controller sees each angle only "
-            "to within a count, so in steady state the error limit-cycles within about ± half a count "
-            f"(±{count / 2 * 1e3:.2f} mrad, the shaded band): the sensor's resolution, not a tracking fault.")
+            "to within a count, so a steady error that saws within about ± half a count "
+            f"(±{count / 2 * 1e3:.2f} mrad, the shaded band) is the sensor's resolution, not a tracking fault.")
     differences = model_differences(run)
     note = ("z_phi_hat and z_psi_hat are the EKF's estimates of every torque the controller's nominal model "
             "does not explain: the injected torque plus the effect of any difference between the plant and "

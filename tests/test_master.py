@@ -107,7 +107,7 @@ def test_the_figure_notes_explain_the_sawtooth_and_the_lumped_estimate(main_job:
     paper, robust = ((main_job.results / name / "report.md").read_text() for name in ("paper", "robust"))
     for report in (paper, robust):
         assert "*Fig. 8:* One encoder count is 2π/4096 = 1.53 mrad." in report
-        assert "within about ± half a count (±0.77 mrad, the shaded band)" in report
+        assert "saws within about ± half a count (±0.77 mrad, the shaded band) is the sensor's resolution" in report
     assert "This plant differs from the model in m_m, m_t, m_cw, J_x, J_z, c_phi, c_psi, thrust_scale_main, " \
            "thrust_scale_tail, so the gap between the estimate and the injected torque is that model error" in robust
     assert "This plant differs" not in paper and "*Fig. 11:* z_phi_hat and z_psi_hat are the EKF's estimates" in paper

@@ -10,9 +10,12 @@ How each command is checked (the README's commands range from a second to ten mi
   parser with its placeholders (DIR, SCENARIO, N, ...) filled in, each ``[...]`` of a synopsis included and
   each ``a | b`` alternative tried: a renamed or removed command, option or choice fails here;
 - those that take a second (``validate``, ``env``, ``--help``) also run as written, in-process; the
-  one-liner ``tras-cosim`` is the main job itself; the others take minutes (``run``, ``bench``, ``sweep``,
-  ``other-tools``, ``crosscheck``) or would write into the checkout (``build``), and are run with short stop
-  times by the tests of their modules;
+  one-liner ``tras-cosim`` is the main job itself; the others take minutes as written (``run`` of a
+  built-in scenario, ``bench``, ``sweep``, ``other-tools``, ``crosscheck``) or would write into the
+  checkout (``build``), so they are only parsed here; the suite runs them elsewhere (test_master: ``run``
+  and ``report`` on short scenarios; test_sweep: ``sweep``; test_other_tools_docs: ``other-tools``;
+  test_release_artifacts: the cross-check writer; test_packaging: ``build`` of the installed wheel), and
+  ``bench`` is a measurement that no test runs;
 - the install and test commands are what ``.ci/run`` runs (compared as text), and the system package the
   README asks for is the one ``.ci/run`` installs; installing the package itself is tests/test_packaging.py.
 """
