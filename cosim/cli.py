@@ -19,7 +19,7 @@ from .master import CosimError
 from .paths import BUILD_HELP, LOOKUP_HELP
 
 DEFAULT_RESULTS = Path("results")
-MAIN_SCENARIOS = ("paper", "robust")
+MAIN_SCENARIOS = ("paper", "robust", "paper-rig", "robust-rig")
 FMU_DIR_HELP = f"folder holding the FMUs (default: {LOOKUP_HELP})"
 
 
