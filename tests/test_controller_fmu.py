@@ -148,8 +148,10 @@ def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInsta
     assert controller.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
-def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance) -> None:
-    start(controller, {"t_on": 0.3}, *measurements(0))
+@pytest.mark.parametrize("design", [{}, {"rotor_model": 1, "use_tachometers": False}],
+                         ids=["static-thrust", "speed-loops-on-the-rotor-model"])
+def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance, design: dict) -> None:
+    start(controller, {"t_on": 0.3} | design, *measurements(0))
     trajectory(controller, 0, 1000)
     first, again, from_bytes = continuations_from_saved_state(controller, lambda: trajectory(controller, 1000, 2000))
     assert first == again == from_bytes

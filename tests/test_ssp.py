@@ -101,7 +101,8 @@ def test_units_are_the_fmus_unit_definitions(unpacked: Path, plant_fmu: Path) ->
         md = read_model_description(str(plant_fmu.parent / component.fmu))
         for unit in md.unitDefinitions:
             base = unit.baseUnit
-            expected = {k: str(getattr(base, k)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if getattr(base, k)}
+            expected = {k: str(getattr(base, k)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+                        if getattr(base, k)}
             if base.factor != 1.0:  # rpm and rpm/s: rad/s times pi / 30
                 expected["factor"] = str(base.factor)
             assert units[unit.name] == expected

@@ -1,0 +1,75 @@
+"""The controller's design for the rig's rotors (rotor_model = 1) on plants with the vendor's rotor dynamics.
+
+The paper's design (rotor_model = 0) is the reference the project started from: its trajectories on the
+paper's plant must not move, and on the rig's rotors it must fail the way the issue measured (that failure is
+why the rig design exists).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import MainJob
+
+from cosim.metrics import PAPER_CLAIMS, tracking_metrics
+from cosim.monolithic import run_monolithic
+from cosim.results_io import read_run
+from cosim.scenario import Scenario, load_scenario
+
+REFERENCE = Path(__file__).parent / "data" / "reference_trajectories.npz"
+"""``paper`` and ``robust`` before the rotor model existed (every 100th step of the 60 s runs)."""
+RIG_SCENARIOS = ("paper-rig", "robust-rig")
+STEADY_TARGET = 0.010
+"""rad: the rig scenarios' target for the largest steady-state error (the paper's claim is 0.02 rad)."""
+
+
+def metrics_of(scenario: Scenario) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    run = run_monolithic(scenario)
+    columns = list(run)
+    return tracking_metrics(columns, np.column_stack([run[c] for c in columns]), 5.0), run
+
+
+@pytest.mark.parametrize("name", ["paper", "robust"])
+def test_the_papers_scenarios_are_bit_identical_to_before_the_rotor_model(name: str) -> None:
+    reference = np.load(REFERENCE)
+    columns = [str(c) for c in reference["columns"]]
+    run = run_monolithic(load_scenario(name))
+    now = np.column_stack([run[c][::100] for c in columns])
+    assert now.shape == reference[name].shape
+    assert np.array_equal(now, reference[name]), f"max change {np.max(np.abs(now - reference[name])):.3g}"
+
+
+@pytest.mark.parametrize("name", RIG_SCENARIOS)
+def test_the_rig_scenarios_meet_the_claims_with_margin(main_job: MainJob, name: str) -> None:
+    """Steady state within the target, transients within half the paper's claims, through the master."""
+    run = read_run(main_job.results / name)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    for claim in PAPER_CLAIMS:
+        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        assert metrics[claim.metric] <= bound, f"{name}: {claim.metric} = {metrics[claim.metric]:.4f} rad"
+    assert metrics["steady_seconds"] > 5.0
+    speeds = run["plant.omega_main"][run["time"] > 10.0]
+    assert 1500.0 < speeds.mean() < 3000.0  # the rotors really turn: the main rotor carries the beam
+
+
+def test_the_papers_design_fails_on_the_rigs_rotors() -> None:
+    """rotor_model = 0 against a plant with rotor_model = 1: the limit cycle that issue 9 measured."""
+    scenario = replace(load_scenario("paper"), stop_time=30.0).with_start_values("plant", {"rotor_model": 1})
+    metrics, run = metrics_of(scenario)
+    assert metrics["transient_max_phi"] > PAPER_CLAIMS[2].bound and metrics["steady_max_psi"] > 0.1
+    active = run["time"] >= 5.0
+    assert np.mean(np.abs(run["controller.u_main"][active]) == 1.0) > 0.3  # the PWM sits at its limits
+
+
+@pytest.mark.parametrize("K_main, K_tail", [(6100.0, 37000.0), (4880.0, 44400.0), (7320.0, 29600.0)])
+def test_without_tachometers_the_rig_design_still_meets_the_claims(K_main: float, K_tail: float) -> None:
+    """The speed loops on the controller's own rotor model, with the rotors 20 % slower or faster than it."""
+    scenario = (load_scenario("paper-rig").with_start_values("controller", {"use_tachometers": False})
+                .with_start_values("plant", {"K_main": K_main, "K_tail": K_tail}))
+    metrics, _ = metrics_of(scenario)
+    for claim in PAPER_CLAIMS:
+        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        assert metrics[claim.metric] <= bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"

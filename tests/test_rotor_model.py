@@ -1,0 +1,198 @@
+"""The vendor's rotor model (rotor_model = 1) against analytic facts and an independent integration."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from cosim.fmu_instance import FMI2_OK, FmuInstance
+from fmu_plant.parameters import DEFAULTS, PARAMETERS_FILE, ROTOR_DEFAULTS, ROTORS_FILE
+from fmu_plant.plant import PlantConfig, PlantCore
+from fmu_plant.rotor import RotorDynamics
+from fmu_plant.thrust import VENDOR_TABLES
+from fmu_plant.tras_model import TrasModel
+
+ROTORS = {"main": RotorDynamics(VENDOR_TABLES.main, ROTOR_DEFAULTS.K_main),
+          "tail": RotorDynamics(VENDOR_TABLES.tail, ROTOR_DEFAULTS.K_tail)}
+PWMS = (-0.83, -0.4, -0.05, 0.0, 0.05, 0.137, 0.3, 0.55, 0.8, 0.96)
+
+
+def settle(rotor: RotorDynamics, u: float, w: float, seconds: float, h: float = 1e-4) -> float:
+    """The rotor's speed (rpm) after ``seconds`` under PWM ``u``, by RK4 in steps of ``h``."""
+    for _ in range(round(seconds / h)):
+        k1 = rotor.rate_and_thrust(u, w)[0]
+        k2 = rotor.rate_and_thrust(u, w + 0.5 * h * k1)[0]
+        k3 = rotor.rate_and_thrust(u, w + 0.5 * h * k2)[0]
+        k4 = rotor.rate_and_thrust(u, w + h * k3)[0]
+        w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return w
+
+
+@pytest.mark.parametrize("name", ["main", "tail"])
+@pytest.mark.parametrize("u", PWMS)
+def test_the_speed_settles_at_the_static_speed_of_the_pwm(name: str, u: float) -> None:
+    rotor = ROTORS[name]
+    target = rotor.static_speed(u)
+    for start in (0.0, -3000.0, 3000.0):  # from rest, and from either side; the slowest lag is 1.75 s
+        assert settle(rotor, u, start, 30.0, h=2e-3) == pytest.approx(target, abs=0.01)
+    assert rotor.rate_and_thrust(u, target)[0] == pytest.approx(0.0, abs=1e-9)  # an equilibrium
+
+
+@pytest.mark.parametrize("name", ["main", "tail"])
+def test_the_thrust_at_the_static_speed_is_the_thrust_table(name: str) -> None:
+    rotor, table = ROTORS[name], getattr(VENDOR_TABLES, name)
+    for u in [*table.u, *np.linspace(-1.0, 1.0, 397)]:
+        assert rotor.thrust(rotor.static_speed(u)) == pytest.approx(table.force_at(u), abs=1e-12)
+
+
+@pytest.mark.parametrize("name, u_low, u_high", [("main", 0.28, 0.295), ("main", 0.05, 0.07), ("tail", 0.61, 0.62)])
+def test_a_small_step_is_a_first_order_lag_with_the_linearised_time_constant(name: str, u_low: float,
+                                                                              u_high: float) -> None:
+    """Within one table segment the rotor is exactly linear: its step response is 1 - exp(-t / tau) with
+    tau = 1 / (K du_ss/dw) = (dw_ss/du) / K."""
+    rotor = ROTORS[name]
+    u = 0.5 * (u_low + u_high)
+    tau = rotor.time_constant(u)
+    w0, w1 = rotor.static_speed(u_low), rotor.static_speed(u_high)
+    # The time the speed needs to cover 1 - 1/e of the step, found by stepping finely.
+    h, w, t = 1e-4, w0, 0.0
+    while (w - w0) < (1.0 - math.exp(-1.0)) * (w1 - w0):
+        w, t = settle(rotor, u_high, w, h, h), t + h
+    assert t == pytest.approx(tau, rel=0.02)
+
+
+def test_the_linearised_lags_are_the_vendors() -> None:
+    """The lags quoted for INTECO's model, 1 / (K du_ss/dw) with the slope of the table across a node (each
+    table segment has its own, :meth:`RotorDynamics.time_constant`): main rotor about 1.5 s at u = 0.05, 0.68 s
+    near hover (u = 0.3), 0.32 s at u = 0.8; tail rotor from 0.27 s down to 0.15 s."""
+    def lag(name: str, u: float, du: float = 0.025) -> float:
+        rotor = ROTORS[name]
+        return (rotor.static_speed(u + du) - rotor.static_speed(u - du)) / (2.0 * du) / rotor.K
+
+    assert lag("main", 0.3) == pytest.approx(0.68, rel=0.02)
+    assert lag("main", 0.05) == pytest.approx(1.5, rel=0.05)
+    assert lag("main", 0.8) == pytest.approx(0.32, rel=0.05)
+    assert lag("tail", 0.05) == pytest.approx(0.27, rel=0.02)
+    assert 0.11 < min(lag("tail", u) for u in np.arange(0.05, 0.96, 0.05)) < 0.16
+
+
+def test_the_packaged_rotor_constants_are_the_vendors() -> None:
+    assert (ROTOR_DEFAULTS.K_main, ROTOR_DEFAULTS.K_tail) == (6100.0, 37000.0)
+    assert (ROTOR_DEFAULTS.k_react_main, ROTOR_DEFAULTS.k_react_tail) == (0.01782, 0.004175)
+    assert ROTORS_FILE.parent == PARAMETERS_FILE.parent
+
+
+def test_reaction_torques_act_on_the_other_axis_with_the_vendors_signs() -> None:
+    """At rest, level, with the tail rotor off: the main motor's PWM turns the azimuth by
+    k_react_main u cos(psi) / J_phi, and the tail motor's PWM pitches by k_react_tail u / J_psi."""
+    model = TrasModel(DEFAULTS.plant)
+    for psi in (0.0, 0.4):
+        core = PlantCore(PlantConfig(rotor_model=1, encoder_counts=0, psi_0=psi))
+        core.u_main, core.u_tail = -0.6, 0.0  # negative: the main rotor's thrust pulls the pitch down, not up
+        # Both rotors where their thrust is zero: only the reaction torques act at first.
+        core.actuator_tail, core.actuator_main = VENDOR_TABLES.tail.speed_for(0.0), VENDOR_TABLES.main.speed_for(0.0)
+        h = 1e-4
+        core.advance(h)
+        ddphi = 2.0 * core.phi / h**2
+        assert ddphi == pytest.approx(ROTOR_DEFAULTS.k_react_main * -0.6 * math.cos(psi) / model.J_phi(psi), rel=1e-3)
+    core = PlantCore(PlantConfig(rotor_model=1, encoder_counts=0, psi_0=model.rest_pitch()))
+    core.u_tail = 0.7
+    core.actuator_tail, core.actuator_main = VENDOR_TABLES.tail.speed_for(0.0), VENDOR_TABLES.main.speed_for(0.0)
+    core.advance(1e-4)
+    assert 2.0 * (core.psi - model.rest_pitch()) / 1e-8 == pytest.approx(
+        ROTOR_DEFAULTS.k_react_tail * 0.7 / model.J_psi, rel=1e-3)
+
+
+def test_rotor_model_zero_reports_the_static_speed_of_the_pwm() -> None:
+    core = PlantCore(PlantConfig(encoder_counts=0))
+    for u_main, u_tail in ((0.3, -0.2), (1.4, -1.7)):
+        core.u_main, core.u_tail = u_main, u_tail
+        core.advance(1e-3)
+        assert core.omega_main == VENDOR_TABLES.main.speed_at(min(u_main, 1.0))
+        assert core.omega_tail == VENDOR_TABLES.tail.speed_at(max(u_tail, -1.0))
+
+
+@pytest.mark.parametrize("values, words", [
+    ({"rotor_model": 1, "tau_main": 0.65}, "tau_main = 0.65: a first-order thrust lag belongs to rotor_model = 0"),
+    ({"rotor_model": 2}, "rotor_model = 2: must be one of 0"),
+    ({"rotor_model": 1, "K_tail": 0.0}, "K_tail = 0.0: must be positive"),
+    ({"k_react_main": math.inf}, "k_react_main = inf: must be finite"),
+])
+def test_impossible_rotor_settings_are_named(values: dict, words: str) -> None:
+    assert any(words in problem for problem in PlantConfig(**values).problems())
+
+
+def _vendor_plant(u_main, u_tail, step: float, t_end: float) -> np.ndarray:
+    """The vendor's model written out again from the data files (eqs. 8-14 plus the rotor speeds), integrated
+    with DOP853 interval by interval; rows [phi, dphi, psi, dpsi, w_main, w_tail]."""
+    import tomllib
+
+    with open(PARAMETERS_FILE, "rb") as stream:
+        p = tomllib.load(stream)["plant"]
+    with open(ROTORS_FILE, "rb") as stream:
+        r = tomllib.load(stream)["rotors"]
+    table = np.genfromtxt(PARAMETERS_FILE.with_name("thrust_characteristics.csv"), delimiter=",", comments="#",
+                          skip_header=4)
+    u_col, F_main, F_tail, w_main_col, w_tail_col = table.T
+    A = p["m_m"] * p["l_m"] ** 2 + p["m_t"] * p["l_t"] ** 2
+    C = 2 * p["m_cw"] * p["l_cw"] ** 2
+    J_psi = A + C + p["J_x"]
+
+    def rhs(t, x, um, ut):
+        phi, dphi, psi, dpsi, wm, wt = x
+        J_phi = A * math.cos(psi) ** 2 + C * math.sin(psi) ** 2 + p["J_z"]
+        thrust_main = np.interp(wm, w_main_col, F_main)  # F(w) = F_ss(u_ss(w))
+        thrust_tail = np.interp(wt, w_tail_col, F_tail)
+        tau_phi = thrust_tail * p["l_t"] * math.cos(psi) + r["k_react_main"] * um * math.cos(psi)
+        tau_psi = thrust_main * p["l_m"] + r["k_react_tail"] * ut
+        ddphi = (tau_phi + (A - C) * dphi * dpsi * math.sin(2 * psi) - p["k_phi"] * phi - p["c_phi"] * dphi) / J_phi
+        ddpsi = (tau_psi - (A - C) * dphi**2 / 2 * math.sin(2 * psi) - p["c_psi"] * dpsi
+                 - p["g"] * ((p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]) * math.cos(psi)
+                             + 2 * p["m_cw"] * p["l_cw"] * math.sin(psi))) / J_psi
+        dwm = r["K_main"] * (um - np.interp(wm, w_main_col, u_col))
+        dwt = r["K_tail"] * (ut - np.interp(wt, w_tail_col, u_col))
+        return [dphi, ddphi, dpsi, ddpsi, dwm, dwt]
+
+    psi0 = math.atan2(-(p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]), 2 * p["m_cw"] * p["l_cw"])
+    x = [0.0, 0.0, psi0, 0.0, float(np.interp(0.0, u_col, w_main_col)), float(np.interp(0.0, u_col, w_tail_col))]
+    out = [x]
+    for k in range(round(t_end / step)):
+        args = (min(max(u_main(k * step), -1), 1), min(max(u_tail(k * step), -1), 1))
+        x = list(solve_ivp(rhs, (k * step, (k + 1) * step), x, method="DOP853", rtol=1e-10, atol=1e-9,
+                           args=args).y[:, -1])
+        out.append(x)
+    return np.array(out)
+
+
+def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(plant_fmu: Path) -> None:
+    def u_main(t):
+        return 0.4 + 0.35 * math.sin(2 * math.pi * 0.3 * t)
+
+    def u_tail(t):
+        return 0.5 * math.sin(2 * math.pi * 0.2 * t + 0.5)
+
+    step, t_end = 1e-3, 8.0
+    reference = _vendor_plant(u_main, u_tail, step, t_end)
+    plant = FmuInstance(plant_fmu, "plant")
+    try:
+        plant.initialize(0.0, None, {"encoder_counts": 0, "rotor_model": 1})
+        plant.exit_initialization()
+        port = plant.real_port(["phi", "psi", "omega_main", "omega_tail"])
+        angle, speed = 0.0, 0.0
+        for k in range(round(t_end / step)):
+            t = k * step
+            plant.set({"u_main": u_main(t), "u_tail": u_tail(t)})
+            assert plant.do_step(t, step) == FMI2_OK
+            port.read()
+            phi, psi, w_main, w_tail = port.values
+            angle = max(angle, abs(phi - reference[k + 1, 0]), abs(psi - reference[k + 1, 2]))
+            speed = max(speed, abs(w_main - reference[k + 1, 4]), abs(w_tail - reference[k + 1, 5]))
+    finally:
+        plant.close()
+    assert angle <= 2e-7 and speed <= 1e-3  # RK4 at 1 ms on a piecewise-linear rotor model (5e-8 rad, 2e-4 rpm)
+    assert np.ptp(reference[:, 0]) > 0.3 and np.ptp(reference[:, 2]) > 0.3  # a real excitation
+    assert np.ptp(reference[:, 4]) > 1000.0 and np.ptp(reference[:, 5]) > 1000.0
