@@ -23,7 +23,7 @@ FIGURES = (
     ("fig06_azimuth_tracking.png", "Fig. 6: trajectory tracking, azimuth"),
     ("fig07_pitch_tracking.png", "Fig. 7: trajectory tracking, pitch"),
     ("fig08_tracking_errors.png", "Fig. 8: tracking errors"),
-    ("fig09_control_inputs.png", "Fig. 9: control inputs"),
+    ("fig09_control_inputs.png", "Fig. 9: control inputs and rotor speeds"),
     ("fig10_angular_velocities.png", "Fig. 10: estimated and true angular velocities"),
     ("fig11_disturbance_torques.png", "Fig. 11: estimated disturbance torques"),
 )
@@ -74,13 +74,23 @@ def write_figures(run: RunData) -> list[Path]:
         ax.set_ylabel("error in rad")
     _finish(fig, axes, run, paths[2], figure_notes(run).get(FIGURES[2][0], ""))
 
-    fig, axes = _axes(FIGURES[3][1], 2)
+    speeds = all(f"{c}.omega_{r}{s}" in run.columns for c, s in (("plant", ""), ("controller", "_cmd"))
+                 for r in ("main", "tail"))  # results written before the rotor model have no speeds
+    fig, axes = _axes(FIGURES[3][1], 3 if speeds else 2)
     axes[0].plot(t, run["controller.u_main"], lw=0.8, label="u_m main rotor (pitch)")
     axes[0].plot(t, run["controller.u_tail"], lw=0.8, label="u_t tail rotor (azimuth)")
     axes[0].set_ylabel("PWM (normalised)")
-    axes[1].plot(t, run["controller.F_psi_cmd"], lw=0.8, label="F_psi commanded")
-    axes[1].plot(t, run["controller.F_phi_cmd"], lw=0.8, label="F_phi commanded")
+    for (rotor, axis), color in zip((("main", "psi"), ("tail", "phi")), ("C0", "C1"), strict=True):
+        axes[1].plot(t, run[f"controller.F_{axis}_cmd"], color=color, lw=0.8, alpha=0.5,
+                     label=f"F_{axis} demanded of the {rotor} rotor")
+        axes[1].plot(t, run[f"plant.F_{axis}"], color=color, lw=1.0, label=f"F_{axis} {rotor} rotor (plant)")
     axes[1].set_ylabel("thrust in N")
+    if speeds:
+        for rotor, color in (("main", "C0"), ("tail", "C1")):
+            axes[2].plot(t, run[f"controller.omega_{rotor}_cmd"], color=color, lw=0.8, alpha=0.5,
+                         label=f"{rotor} rotor, demanded")
+            axes[2].plot(t, run[f"plant.omega_{rotor}"], color=color, lw=1.0, label=f"{rotor} rotor (tachometer)")
+        axes[2].set_ylabel("rotor speed in rpm")
     _finish(fig, axes, run, paths[3])
 
     fig, axes = _axes(FIGURES[4][1], 2)
