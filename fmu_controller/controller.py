@@ -19,7 +19,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmu_plant.parameters import DEFAULTS, ReferenceRanges, TrasParameters
+from fmu_plant.parameters import DEFAULTS, MIN_TIME_STEP, ReferenceRanges, TrasParameters
+from fmu_plant.refusal import StepRefused
 from fmu_plant.thrust import VENDOR_TABLES
 from fmu_plant.tras_model import TrasModel
 
@@ -34,6 +35,17 @@ P0_NAMES = ("p0_phi", "p0_dphi", "p0_psi", "p0_dpsi", "p0_z_phi", "p0_z_psi")
 
 MAX_MOVES = 6
 """Moves per axis that the FMU declares parameters for."""
+MIN_SAMPLE_TIME = MIN_TIME_STEP
+"""s: the shortest sample time T_s."""
+MAX_SAMPLES_PER_STEP = 100_000
+"""Samples one communication step may hold: a step of 100 s at the default 1 ms sample time, longer than
+the 60 s experiment; at about 50 us per sample (measured), at most about 5 s of work per step."""
+MAX_COVARIANCE = 1e12
+"""The largest entry of Q, R and P_0 (squared SI units): a standard deviation of 10^6 rad, rad/s or N.m
+already says 'unknown', and far larger ones overflow the EKF's products."""
+MAX_THRUST_MAP_POINTS = 10_001
+"""Points of the controller's inverse thrust table: a PWM spacing of 2e-4, 125 times finer than the
+vendor's 81-point table, beyond which a finer table only costs memory and initialisation time."""
 
 PAPER_PHI_MOVES = (Move(12.0, 1.0, 5.0), Move(31.0, -1.0, 7.0), Move(42.0, 0.0, 5.0))
 """Azimuth moves of the paper scenario, all with the pitch up: to +1 rad at 0.2 rad pitch, to -1 rad and
@@ -119,8 +131,15 @@ class ControllerConfig:
                 found.append(f"{name} = {value!r}: must not be negative")
         if self.cos_psi_min > 1.0:
             found.append(f"cos_psi_min = {self.cos_psi_min!r}: must not exceed 1")
+        found += [f"{name} = {getattr(self, name)!r}: must not exceed MAX_COVARIANCE = {MAX_COVARIANCE:g}"
+                  for name in Q_NAMES + R_NAMES + P0_NAMES if getattr(self, name) > MAX_COVARIANCE]
+        if 0.0 < self.T_s < MIN_SAMPLE_TIME:
+            found.append(f"T_s = {self.T_s!r}: must be at least {MIN_SAMPLE_TIME!r} s (MIN_SAMPLE_TIME)")
         if self.thrust_map_points < 2:
             found.append(f"thrust_map_points = {self.thrust_map_points!r}: the map needs at least 2 points")
+        elif self.thrust_map_points > MAX_THRUST_MAP_POINTS:
+            found.append(f"thrust_map_points = {self.thrust_map_points!r}: must not exceed "
+                         f"MAX_THRUST_MAP_POINTS = {MAX_THRUST_MAP_POINTS}")
         ranges = self.ranges
         found += move_problems("phi", self.phi_moves, self.t_on, ranges.phi_min, ranges.phi_max)
         found += move_problems("psi", self.psi_moves, self.t_on, ranges.psi_min, ranges.psi_max)
@@ -129,6 +148,16 @@ class ControllerConfig:
 
 STEP_TOLERANCE = 1e-9
 """Relative tolerance on a communication step being a whole number of samples."""
+
+
+def check_sample_count(step_size: float, T_s: float) -> None:
+    """A :class:`~fmu_plant.refusal.StepRefused` naming both values if a communication step of
+    ``step_size`` (s) holds more than :data:`MAX_SAMPLES_PER_STEP` samples of ``T_s`` (s). Called before
+    any list of sample times is built."""
+    samples = step_size / T_s
+    if not samples <= MAX_SAMPLES_PER_STEP:
+        raise StepRefused(f"communicationStepSize = {step_size!r} s holds {samples:.3g} samples of T_s = "
+                          f"{T_s!r} s: more than MAX_SAMPLES_PER_STEP = {MAX_SAMPLES_PER_STEP} per step")
 
 
 def sample_times(start_time: float, current_time: float, step_size: float, T_s: float) -> list[float]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
@@ -18,7 +19,16 @@ from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, out
 from fmu_plant.parameters import TrasParameters
 from fmu_plant.slave import PHYSICAL_PARAMETERS
 
-from .controller import MAX_MOVES, ControllerConfig, ControllerCore, sample_times
+from .controller import (
+    MAX_COVARIANCE,
+    MAX_MOVES,
+    MAX_THRUST_MAP_POINTS,
+    MIN_SAMPLE_TIME,
+    ControllerConfig,
+    ControllerCore,
+    check_sample_count,
+    sample_times,
+)
 from .reference import FIELDS, Move
 
 _C = ControllerConfig()
@@ -34,11 +44,12 @@ _STATE_TEXT = (("phi", "azimuth", "rad2"), ("dphi", "azimuth rate", "(rad/s)2"),
 
 def _covariance_parameters() -> tuple[Var, ...]:
     q = tuple(param(f"q_{name}", getattr(_C, f"q_{name}"), f"EKF process noise Q, diagonal entry of the "
-                    f"{text} per sample (eq. 33)", unit, min=0.0) for name, text, unit in _STATE_TEXT)
+                    f"{text} per sample (eq. 33)", unit, min=0.0, max=MAX_COVARIANCE)
+              for name, text, unit in _STATE_TEXT)
     p0 = tuple(param(f"p0_{name}", getattr(_C, f"p0_{name}"), f"EKF initial error covariance P_0, diagonal "
-                     f"entry of the {text}", unit, min=0.0) for name, text, unit in _STATE_TEXT)
+                     f"entry of the {text}", unit, min=0.0, max=MAX_COVARIANCE) for name, text, unit in _STATE_TEXT)
     r = tuple(param(f"r_{axis}", getattr(_C, f"r_{axis}"), f"EKF measurement noise R of the {text} encoder "
-                    "(eq. 34)", "rad2", min=0.0) for axis, text in _AXIS_NAMES.items())
+                    "(eq. 34)", "rad2", min=0.0, max=MAX_COVARIANCE) for axis, text in _AXIS_NAMES.items())
     return q + r + p0
 
 
@@ -84,7 +95,7 @@ class ControllerSlave(DeclaredSlave):
 
     VARIABLES = _NOMINAL + (
         param("T_s", _C.T_s, "Sample time T_s; a communication step must be an integer multiple of it", "s",
-              min=0.0),
+              min=MIN_SAMPLE_TIME),
         param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
               min=0.0),
     ) + _gain_parameters() + (
@@ -92,7 +103,8 @@ class ControllerSlave(DeclaredSlave):
               "Lower bound on |cos psi| in the azimuth gain l_t cos psi near psi = +-pi/2 (ERRATA 8)", "1",
               min=0.0, max=1.0),
         param("thrust_map_points", _C.thrust_map_points,
-              "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2),
+              "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2,
+              max=MAX_THRUST_MAP_POINTS),
     ) + _covariance_parameters() + (
         param("use_reference_inputs", False,
               "Track the reference inputs *_ref_in instead of the internal reference moves"),
@@ -133,6 +145,7 @@ class ControllerSlave(DeclaredSlave):
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_C.T_s)
     OUTPUTS = ControllerCore.OUTPUTS
+    STATE_ATTRIBUTES = ("start_time",)
     start_time = 0.0
     """Start of the experiment (s), from fmi2SetupExperiment: the origin of the sample grid."""
 
@@ -159,8 +172,17 @@ class ControllerSlave(DeclaredSlave):
             self.core = ControllerCore(config, self.phi_m, self.psi_m)
         return problems
 
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        with np.errstate(all="ignore"):  # a diverging EKF is reported as a Discard, never as numpy warnings
+            return super().do_step(current_time, step_size)
+
+    def divergence(self) -> str:
+        return (f"the EKF estimate diverged, with the encoder inputs phi_m = {self.phi_m:.6g} rad and "
+                f"psi_m = {self.psi_m:.6g} rad held over the step")
+
     def step(self, current_time: float, step_size: float) -> None:
         core = self.core
+        check_sample_count(step_size, core.config.T_s)
         try:
             times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
         except ValueError as error:

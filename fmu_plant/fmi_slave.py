@@ -8,9 +8,14 @@ Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which
 input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
 
 - a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
-  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message;
+  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message; a
+  parameter outside the ``min``/``max`` that ``VARIABLES`` declares (and the modelDescription states) is
+  one of them;
 - a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
-  log message naming the variable and the value;
+  log message naming the variable and the value; so does a step that would exceed the core's work limit
+  (:class:`~fmu_plant.refusal.StepRefused`, naming the value and the limit);
+- a step whose outputs are not finite (the model diverged) returns fmi2Discard naming the output and the
+  time, and keeps the outputs of the last good step;
 - any other failure inside a step is logged with its reason and also returns fmi2Discard.
 """
 
@@ -22,6 +27,8 @@ from typing import Any, ClassVar
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
+
+from .refusal import StepRefused
 
 
 @dataclass(frozen=True)
@@ -83,7 +90,7 @@ _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunab
 _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
 
 
-class SlaveFailure(Exception):
+class SlaveFailure(StepRefused):
     """A problem that the slave reports with fmi2Discard and a logged reason, not with fmi2Fatal."""
 
 
@@ -92,11 +99,13 @@ class DeclaredSlave(Fmi2Slave):
 
     A subclass implements :meth:`configure` (parameters to a new ``self.core``, or a list of problems) and
     :meth:`step` (one communication step). The core has the attributes named in ``OUTPUTS`` and JSON-safe
-    ``snapshot()`` / ``restore(state)`` methods.
+    ``snapshot()`` / ``restore(state)`` methods. ``STATE_ATTRIBUTES`` names the slave's own attributes,
+    beyond the variables and the core, that the FMU's future depends on (saved with the FMU state).
     """
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
     OUTPUTS: ClassVar[tuple[str, ...]] = ()
+    STATE_ATTRIBUTES: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -177,15 +186,27 @@ class DeclaredSlave(Fmi2Slave):
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
         try:
-            if not self.configure():
+            if not self.range_problems() and not self.configure():
                 self.publish()
         except Exception:  # noqa: BLE001 - the same problem is reported at exitInitializationMode
             pass
 
+    def range_problems(self) -> list[str]:
+        """Parameters outside the range their declaration states, each as 'name = value: reason'."""
+        found = []
+        for var in self.VARIABLES:
+            if var.causality == "parameter" and (var.min is not None or var.max is not None):
+                value = getattr(self, var.name)
+                if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):
+                    low = "-inf" if var.min is None else repr(var.min)
+                    high = "inf" if var.max is None else repr(var.max)
+                    found.append(f"{var.name} = {value!r}: outside its declared range [{low}, {high}]")
+        return found
+
     def exit_initialization_mode(self) -> None:
         self.in_initialization = False
         try:
-            problems = self.configure()
+            problems = self.range_problems() or self.configure()  # no core is built out of range
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             problems = [f"initialisation failed: {type(error).__name__}: {error}"]
         if problems:
@@ -208,24 +229,38 @@ class DeclaredSlave(Fmi2Slave):
                 if not math.isfinite(value):
                     raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
             self.step(current_time, step_size)
+            self._check_outputs(current_time + step_size)
             self.publish()
             return True
-        except SlaveFailure as failure:
+        except StepRefused as failure:
             self.log(str(failure), Fmi2Status.error)
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             self.log(f"doStep at t = {current_time:.6g} s failed: {type(error).__name__}: {error}",
                      Fmi2Status.error)
         return False
 
+    def divergence(self) -> str:
+        """What it means when an output stops being finite; subclasses name the part that diverged."""
+        return "the model diverged"
+
+    def _check_outputs(self, time: float) -> None:
+        """A :class:`SlaveFailure` naming the first output of the core that is not finite."""
+        core, isfinite = self.core, math.isfinite
+        for name in self.OUTPUTS:
+            value = getattr(core, name)
+            if not isfinite(value):
+                raise SlaveFailure(f"output {name} = {value!r} at t = {time:.6g} s: {self.divergence()}")
+
     def _get_fmu_state(self) -> dict[str, Any]:
         state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                                 "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
                                  "initialized": self.initialized, "failure": self.failure}
         if self.initialized and self.failure is None:
             state["core"] = self.core.snapshot()
         return state
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        for name, value in state["variables"].items():
+        for name, value in (state["variables"] | state.get("attributes", {})).items():
             setattr(self, name, value)
         self.initialized, self.failure = state["initialized"], state["failure"]
         if "core" in state:

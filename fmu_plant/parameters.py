@@ -13,6 +13,12 @@ from pathlib import Path
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 PARAMETERS_FILE = DATA_DIR / "parameters.toml"
+MIN_TIME_STEP = 1e-6
+"""s: the shortest RK4 substep and sample time the FMUs accept, a thousandth of the rig's 1 ms sampling."""
+MAX_RATE = 1.0 / MIN_TIME_STEP
+"""1/s: the fastest rate a parameter set may give the model (a damping rate c/J or a natural frequency
+sqrt(k/J)). Faster dynamics cannot be resolved by the shortest step, and far faster ones overflow the
+integrators: the FMUs refuse them at initialisation rather than return NaN."""
 
 
 @dataclass(frozen=True)
@@ -58,9 +64,33 @@ class TrasParameters:
         for name in ("m_cw", "l_cw", "J_x", "J_z", "c_phi", "c_psi", "k_phi", "k_psi"):
             if getattr(self, name) < 0.0:
                 found.append(f"{name} = {getattr(self, name)!r}: must not be negative")
-        if self.J_z + 2.0 * self.m_cw * self.l_cw**2 <= 0.0:
+        if self.J_z + 2.0 * self.m_cw * self.l_cw * self.l_cw <= 0.0:
             found.append("J_z + 2 m_cw l_cw^2 must be positive: J_phi vanishes at psi = pi/2")
-        return found
+        return found or self.rate_problems()
+
+    def rate_problems(self) -> list[str]:
+        """Rates of the model beyond :data:`MAX_RATE`, or derived quantities that overflow, for a set with
+        finite values of the right signs (overflow-safe: products, never powers)."""
+        A = self.m_m * self.l_m * self.l_m + self.m_t * self.l_t * self.l_t
+        C = 2.0 * self.m_cw * self.l_cw * self.l_cw
+        derived = {
+            "the least azimuth inertia J_phi = min(m_m l_m^2 + m_t l_t^2, 2 m_cw l_cw^2) + J_z": min(A, C) + self.J_z,
+            "the pitch inertia J_psi = m_m l_m^2 + m_t l_t^2 + 2 m_cw l_cw^2 + J_x": A + C + self.J_x,
+            "the gravity torque amplitude g |(m_m l_m - m_t l_t, 2 m_cw l_cw)|":
+                self.g * math.hypot(self.m_m * self.l_m - self.m_t * self.l_t, 2.0 * self.m_cw * self.l_cw),
+        }
+        overflowing = [f"{name} overflows" for name, value in derived.items() if not math.isfinite(value)]
+        if overflowing:
+            return overflowing
+        J_phi, J_psi, gravity = derived.values()
+        rates = (("c_phi", "the azimuth damping rate c_phi / J_phi", self.c_phi / J_phi),
+                 ("c_psi", "the pitch damping rate c_psi / J_psi", self.c_psi / J_psi),
+                 ("k_phi", "the azimuth natural frequency sqrt(k_phi / J_phi)", math.sqrt(self.k_phi / J_phi)),
+                 ("k_psi", "the pitch natural frequency sqrt(k_psi / J_psi)", math.sqrt(self.k_psi / J_psi)),
+                 ("g", "the pendulum frequency sqrt(gravity torque amplitude / J_psi)", math.sqrt(gravity / J_psi)))
+        return [f"{name} = {getattr(self, name)!r}: {what} = {rate:.3g} 1/s exceeds MAX_RATE = {MAX_RATE:g} 1/s "
+                f"(dynamics faster than the shortest step, {MIN_TIME_STEP:g} s)"
+                for name, what, rate in rates if not rate <= MAX_RATE]
 
 
 @dataclass(frozen=True)

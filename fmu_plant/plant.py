@@ -1,7 +1,8 @@
 """The TRAS plant without FMI: rotor lag, RK4 integration of :mod:`fmu_plant.tras_model`, and encoders.
 
 The plant holds its PWM and disturbance inputs over each call of :meth:`PlantCore.advance` and integrates
-with fixed RK4 substeps no longer than ``max_substep``.
+with fixed RK4 substeps no longer than ``max_substep``. The work per call is bounded (:data:`MAX_SUBSTEPS`),
+and a state that stops being finite is refused with its name and time, never returned.
 """
 
 from __future__ import annotations
@@ -11,9 +12,20 @@ import random
 from dataclasses import dataclass
 from typing import Any
 
-from .parameters import DEFAULTS, TrasParameters
+from .parameters import DEFAULTS, MIN_TIME_STEP, TrasParameters
+from .refusal import StepRefused
 from .thrust import VENDOR_TABLES, RotorCharacteristics
 from .tras_model import TrasModel
+
+MAX_SUBSTEPS = 100_000
+"""RK4 substeps one :meth:`PlantCore.advance` may take: a step of 100 s at the default 1 ms substep, longer
+than the 60 s experiment; at about 4 us per substep (measured), at most about 0.4 s of work per step."""
+MIN_SUBSTEP = MIN_TIME_STEP
+"""s: the shortest ``max_substep``."""
+MAX_NOISE_STD = math.pi
+"""rad: the largest encoder noise standard deviation; noise beyond half a turn carries no angle."""
+STATE_NAMES = ("phi", "dphi", "psi", "dpsi", "F_phi", "F_psi")
+"""The integrated state, in the order of :meth:`PlantCore.advance`'s loop."""
 
 
 @dataclass(frozen=True)
@@ -46,11 +58,27 @@ class PlantConfig:
                 found.append(f"{name} = {value!r}: must be finite")
             elif name.startswith(("tau_", "noise_std", "thrust_scale")) and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
-        if not (math.isfinite(self.max_substep) and self.max_substep > 0.0):
-            found.append(f"max_substep = {self.max_substep!r}: must be positive")
+            elif name.startswith("noise_std") and value > MAX_NOISE_STD:
+                found.append(f"{name} = {value!r}: must not exceed pi rad (MAX_NOISE_STD)")
+        if not (math.isfinite(self.max_substep) and self.max_substep >= MIN_SUBSTEP):
+            found.append(f"max_substep = {self.max_substep!r}: must be at least {MIN_SUBSTEP!r} s (MIN_SUBSTEP)")
         if self.encoder_counts < 0:
             found.append(f"encoder_counts = {self.encoder_counts!r}: must be 0 (ideal) or positive")
         return found
+
+
+_WHOLE_QUANTA = 2.0**52
+"""Quanta beyond which quantisation is the identity for doubles."""
+
+
+def substep_count(step: float, max_substep: float) -> int:
+    """The number of equal RK4 substeps no longer than ``max_substep`` (s) in ``step`` (s); a
+    :class:`StepRefused` naming both beyond :data:`MAX_SUBSTEPS`."""
+    ratio = step / max_substep
+    if not ratio <= MAX_SUBSTEPS:
+        raise StepRefused(f"communicationStepSize = {step!r} s needs {ratio:.3g} RK4 substeps of max_substep = "
+                          f"{max_substep!r} s: more than MAX_SUBSTEPS = {MAX_SUBSTEPS} per step")
+    return max(1, math.ceil(ratio - 1e-9))
 
 
 def saturate(u: float) -> float:
@@ -101,13 +129,20 @@ class PlantCore:
         if self.config.noise_std_psi > 0.0:
             psi += self.rng.gauss(0.0, self.config.noise_std_psi)
         q = self.quantum
-        if q > 0.0:
-            phi, psi = q * round(phi / q), q * round(psi / q)
+        if q > 0.0:  # beyond 2**52 quanta a double is already a whole number of them (and round() overflows)
+            if abs(phi) < _WHOLE_QUANTA * q:
+                phi = q * round(phi / q)
+            if abs(psi) < _WHOLE_QUANTA * q:
+                psi = q * round(psi / q)
         return phi, psi
 
-    def advance(self, step: float) -> None:
-        """Integrate over ``step`` seconds with the held inputs, then sample the encoders."""
-        n = max(1, math.ceil(step / self.config.max_substep - 1e-9))
+    def advance(self, step: float, start: float = 0.0) -> None:
+        """Integrate from ``start`` over ``step`` seconds with the held inputs, then sample the encoders.
+
+        A :class:`StepRefused` names the limit if the step needs too many substeps, or the state that
+        stopped being finite and when; the state is then left as it was at ``start``.
+        """
+        n = substep_count(step, self.config.max_substep)
         h = step / n
         Fs_phi, Fs_psi = self.static_thrust_tail(), self.static_thrust_main()
         tau_tail, tau_main = self.config.tau_tail, self.config.tau_main
@@ -119,33 +154,52 @@ class PlantCore:
         acc = self.model.accelerations
         zp, zq = self.tau_dist_phi, self.tau_dist_psi
         x0, x1, x2, x3, f0, f1 = self.phi, self.dphi, self.psi, self.dpsi, self.F_phi, self.F_psi
-        for _ in range(n):
-            # RK4 on [phi, dphi, psi, dpsi, F_phi, F_psi]; F is constant without lag.
-            a1, b1 = acc(x0, x1, x2, x3, f0, f1, zp, zq)
-            g1 = (Fs_phi - f0) / tau_tail if lag_phi else 0.0
-            k1 = (Fs_psi - f1) / tau_main if lag_psi else 0.0
-            hh = 0.5 * h
-            a2, b2 = acc(x0 + hh * x1, x1 + hh * a1, x2 + hh * x3, x3 + hh * b1, f0 + hh * g1, f1 + hh * k1, zp, zq)
-            g2 = (Fs_phi - (f0 + hh * g1)) / tau_tail if lag_phi else 0.0
-            k2 = (Fs_psi - (f1 + hh * k1)) / tau_main if lag_psi else 0.0
-            v1b, v3b = x1 + hh * a1, x3 + hh * b1
-            a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, f0 + hh * g2, f1 + hh * k2, zp, zq)
-            g3 = (Fs_phi - (f0 + hh * g2)) / tau_tail if lag_phi else 0.0
-            k3 = (Fs_psi - (f1 + hh * k2)) / tau_main if lag_psi else 0.0
-            v1c, v3c = x1 + hh * a2, x3 + hh * b2
-            a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, f0 + h * g3, f1 + h * k3, zp, zq)
-            g4 = (Fs_phi - (f0 + h * g3)) / tau_tail if lag_phi else 0.0
-            k4 = (Fs_psi - (f1 + h * k3)) / tau_main if lag_psi else 0.0
-            v1d, v3d = x1 + h * a3, x3 + h * b3
-            h6 = h / 6.0
-            x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
-            x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
-            x1 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-            f0 += h6 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
-            f1 += h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        i, failed = 0, False
+        try:
+            for i in range(n):  # noqa: B007 - i tells when a divergence happened
+                # RK4 on [phi, dphi, psi, dpsi, F_phi, F_psi]; F is constant without lag.
+                a1, b1 = acc(x0, x1, x2, x3, f0, f1, zp, zq)
+                g1 = (Fs_phi - f0) / tau_tail if lag_phi else 0.0
+                k1 = (Fs_psi - f1) / tau_main if lag_psi else 0.0
+                hh = 0.5 * h
+                a2, b2 = acc(x0 + hh * x1, x1 + hh * a1, x2 + hh * x3, x3 + hh * b1, f0 + hh * g1, f1 + hh * k1, zp, zq)
+                g2 = (Fs_phi - (f0 + hh * g1)) / tau_tail if lag_phi else 0.0
+                k2 = (Fs_psi - (f1 + hh * k1)) / tau_main if lag_psi else 0.0
+                v1b, v3b = x1 + hh * a1, x3 + hh * b1
+                a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, f0 + hh * g2, f1 + hh * k2,
+                             zp, zq)
+                g3 = (Fs_phi - (f0 + hh * g2)) / tau_tail if lag_phi else 0.0
+                k3 = (Fs_psi - (f1 + hh * k2)) / tau_main if lag_psi else 0.0
+                v1c, v3c = x1 + hh * a2, x3 + hh * b2
+                a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, f0 + h * g3, f1 + h * k3, zp, zq)
+                g4 = (Fs_phi - (f0 + h * g3)) / tau_tail if lag_phi else 0.0
+                k4 = (Fs_psi - (f1 + h * k3)) / tau_main if lag_psi else 0.0
+                v1d, v3d = x1 + h * a3, x3 + h * b3
+                h6 = h / 6.0
+                x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
+                x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
+                x1 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                f0 += h6 * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
+                f1 += h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        except (ValueError, OverflowError):  # math.cos(inf), or an overflow in a stage: the state diverged
+            failed = True
+        state = (x0, x1, x2, x3, f0, f1)
+        if failed or not all(map(math.isfinite, state)):
+            span = (start + i * h, start + (i + 1) * h) if failed else (start, start + step)
+            raise StepRefused(self._divergence(state, *span, "RK4 substep" if failed and n > 1 else "step"))
         self.phi, self.dphi, self.psi, self.dpsi, self.F_phi, self.F_psi = x0, x1, x2, x3, f0, f1
         self.phi_m, self.psi_m = self.measure()
+
+    @staticmethod
+    def _divergence(state: tuple[float, ...], t0: float, t1: float, what: str) -> str:
+        """The reason for a substep or step from ``t0`` to ``t1`` (s) that left the finite numbers."""
+        named = [f"{name} = {value}" for name, value in zip(STATE_NAMES, state, strict=True)
+                 if not math.isfinite(value)]
+        if not named:  # a stage overflowed: name the largest state it started from
+            name, value = max(zip(STATE_NAMES, state, strict=True), key=lambda item: abs(item[1]))
+            named = [f"{name} = {value:.6g} overflows"]
+        return f"the plant diverged in the {what} from t = {t0:.6g} s to {t1:.6g} s: {', '.join(named)}"
 
     # --- state snapshot (JSON-safe) -------------------------------------------------------------------
     STATE_FIELDS = ("u_main", "u_tail", "tau_dist_phi", "tau_dist_psi", "phi", "dphi", "psi", "dpsi",

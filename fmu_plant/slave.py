@@ -8,7 +8,7 @@ from pythonfmu import DefaultExperiment
 
 from .fmi_slave import DeclaredSlave, Var, input_var, output, param
 from .parameters import DEFAULTS, TrasParameters
-from .plant import PlantConfig, PlantCore
+from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
 _C = PlantConfig()
@@ -46,15 +46,17 @@ class PlantSlave(DeclaredSlave):
         param("tau_tail", 0.0, "Tail rotor first-order lag time constant; 0 is static thrust", "s", min=0.0),
         param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
-        param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0),
-        param("noise_std_psi", 0.0, "Standard deviation of the Gaussian pitch encoder noise", "rad", min=0.0),
+        param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0,
+              max=MAX_NOISE_STD),
+        param("noise_std_psi", 0.0, "Standard deviation of the Gaussian pitch encoder noise", "rad", min=0.0,
+              max=MAX_NOISE_STD),
         param("noise_seed", 0, "Seed of the encoder noise generator"),
         param("phi_0", 0.0, "Initial azimuth", "rad"),
         param("dphi_0", 0.0, "Initial azimuth rate", "rad/s"),
         param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
         param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
-        param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step", "s",
-              min=0.0),
+        param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step; a step may "
+              f"need at most {MAX_SUBSTEPS} of them", "s", min=MIN_SUBSTEP),
         input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("tau_dist_phi", 0.0, "Disturbance torque on the azimuth axis", "N.m"),
@@ -102,4 +104,4 @@ class PlantSlave(DeclaredSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         self._push_inputs()
-        self.core.advance(step_size)
+        self.core.advance(step_size, current_time)

@@ -6,9 +6,10 @@ from pathlib import Path
 
 globals().setdefault("_globals_refs", []).append(globals())  # pythonfmu drops one per instantiation
 _resources = Path(sys.path[0]) if Path(sys.path[0], "private_import.py").is_file() else Path(__file__).parent
-_load = runpy.run_path(str(_resources / "private_import.py"))["load_private"]
-_packages = ("fmu_plant", "fmu_controller")
+_slave_class = runpy.run_path(str(_resources / "private_import.py"))["slave_class"]
 
-
-class TrasController(_load(_resources, "fmu_controller.slave", _packages).ControllerSlave):
-    """Integral sliding mode control with a discrete EKF for the TRAS (Butt and Aschemann, eqs. 17-39)."""
+TrasController = _slave_class(
+    globals(), _resources, "TrasController", "fmu_controller.slave.ControllerSlave",
+    ("fmu_plant", "fmu_controller"),
+    "Integral sliding mode control with a discrete EKF for the TRAS (Butt and Aschemann, eqs. 17-39).",
+    in_pythonfmu=locals() is not globals())

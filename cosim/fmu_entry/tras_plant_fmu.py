@@ -6,8 +6,8 @@ from pathlib import Path
 
 globals().setdefault("_globals_refs", []).append(globals())  # pythonfmu drops one per instantiation
 _resources = Path(sys.path[0]) if Path(sys.path[0], "private_import.py").is_file() else Path(__file__).parent
-_load = runpy.run_path(str(_resources / "private_import.py"))["load_private"]
+_slave_class = runpy.run_path(str(_resources / "private_import.py"))["slave_class"]
 
-
-class TrasPlant(_load(_resources, "fmu_plant.slave", ("fmu_plant",)).PlantSlave):
-    """The INTECO twin rotor aerodynamic system, eqs. (8)-(14) of Butt and Aschemann."""
+TrasPlant = _slave_class(globals(), _resources, "TrasPlant", "fmu_plant.slave.PlantSlave", ("fmu_plant",),
+                         "The INTECO twin rotor aerodynamic system, eqs. (8)-(14) of Butt and Aschemann.",
+                         in_pythonfmu=locals() is not globals())
