@@ -24,6 +24,9 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from .archive import check_archive
+from .fmi_values import FmiValueError, fmi_value
+
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
 
@@ -60,6 +63,7 @@ class FmuInstance:
     def __init__(self, path: Path, name: str, logging_on: bool = True) -> None:
         self.path = Path(path)
         self.name = name
+        check_archive(self.path)
         self.model_description = read_model_description(str(self.path))
         self.unzip_dir = extract(str(self.path))
         self.variables = {v.name: v for v in self.model_description.modelVariables}
@@ -146,13 +150,17 @@ class FmuInstance:
             raise KeyError(f"{self.name} has no variable {name!r}") from None
 
     def set(self, values: dict[str, Any]) -> None:
-        """Set values by name, each with the setter of its FMI type."""
+        """Set values by name, each with the setter of its FMI type; a value of another type (``"4096"`` or
+        ``40.5`` for an Integer, ``true`` for a Real) is an :class:`FmiValueError` naming the variable."""
         setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
                    "String": self.fmu.setString}
         for name, value in values.items():
             var = self.variable(name)
-            convert = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[var.type]
-            setters[var.type]([var.valueReference], [convert(value)])
+            try:
+                typed = fmi_value(var, value)
+            except FmiValueError as error:
+                raise FmiValueError(f"{self.name}.{name}: {error}") from None
+            setters[var.type]([var.valueReference], [typed])
 
     def get(self, names: list[str]) -> list[Any]:
         """Values by name, each with the getter of its FMI type."""

@@ -26,6 +26,7 @@ from .config_errors import ConfigError
 from .fmu_instance import FMI2_WARNING, FmuCallError, FmuInstance, RealPort
 from .paths import artifacts_dir
 from .scenario import Scenario
+from .scenario_check import check_scenario
 from .system import SYSTEM_FILE, SystemDescription, load_system
 
 FLUSH_EVERY = 1000
@@ -131,15 +132,8 @@ class Cosimulation:
                     node.signals.append((names.index(signal.target.variable), signal))
 
     def _check_start_values(self, scenario: Scenario) -> None:
-        for component, values in scenario.start_values.items():
-            if component not in self.by_name:
-                raise ConfigError(f"scenario {scenario.name}: key 'start_values.{component}': no such component")
-            node = self.by_name[component]
-            for name in values:
-                variable = node.instance.variables.get(name)
-                if variable is None or variable.causality not in ("parameter", "input"):
-                    raise ConfigError(f"scenario {scenario.name}: key 'start_values.{component}.{name}': "
-                                      f"{component} has no parameter or input of that name")
+        """Start values and signal targets against the FMUs' variables (:mod:`cosim.scenario_check`)."""
+        check_scenario(scenario, {node.name: node.instance.variables for node in self.nodes})
 
     def initialize(self, scenario: Scenario) -> None:
         """setupExperiment, start values, initialisation with the initial outputs propagated."""

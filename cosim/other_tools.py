@@ -23,7 +23,6 @@ import signal
 import subprocess
 import tempfile
 import time
-import zipfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .archive import open_archive
 from .hostenv import HostEnvError, host_environment
 from .ssp import SspExperiment, read_experiment
 
@@ -313,7 +313,7 @@ def run_master_jacobi(ssp: Path, stop_time: float | None = None, names: tuple[st
                         start_time=experiment.start_time, step_size=experiment.step_size, coupling="jacobi",
                         start_values=experiment.start_values)
     with tempfile.TemporaryDirectory(prefix="tras_ssp_fmus_") as fmu_dir:
-        with zipfile.ZipFile(ssp) as archive:
+        with open_archive(ssp) as archive:
             for entry in archive.namelist():
                 if entry.startswith("resources/") and entry.endswith(".fmu"):
                     (Path(fmu_dir) / Path(entry).name).write_bytes(archive.read(entry))

@@ -2,7 +2,7 @@
 
 Keys (all optional but ``stop_time``)::
 
-    name = "paper"                  # defaults to the file's stem
+    name = "paper"                  # defaults to the file's stem; letters, digits, '_', '.', '-' only
     description = "..."
     start_time = 0.0                # s
     stop_time = 60.0                # s
@@ -19,12 +19,11 @@ Keys (all optional but ``stop_time``)::
 from __future__ import annotations
 
 import bisect
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .config_errors import ConfigError, finite_number
+from .config_errors import ConfigError, finite_number, read_toml, safe_name
 from .system import Endpoint
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -121,7 +120,7 @@ def parse_scenario(data: dict[str, Any], where: str, default_name: str) -> Scena
         signals.append(Signal(Endpoint.parse(entry["to"], f"{where}: key '{key}.to'"),
                               tuple(map(float, times)), tuple(map(float, values))))
     return Scenario(
-        name=str(data.get("name", default_name)), description=str(data.get("description", "")),
+        name=safe_name(data, where, default_name), description=str(data.get("description", "")),
         stop_time=stop, start_time=start, step_size=step, coupling=coupling,
         start_values={c: dict(v) for c, v in start_values.items()}, signals=tuple(signals),
     )
@@ -140,10 +139,7 @@ def read_named_toml(name_or_path: str | Path, folder: Path, kind: str) -> tuple[
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
         raise ConfigError(f"{kind} {str(name_or_path)!r}: no such file or built-in {kind} ({known})")
-    try:
-        return path, tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path.name}: not valid TOML: {error}") from None
+    return path, read_toml(path)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

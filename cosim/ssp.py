@@ -22,7 +22,6 @@ prefixes literally. The archive is reproducible: sorted entries and fixed time s
 
 from __future__ import annotations
 
-import zipfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,10 +36,11 @@ from pyssp_standard.ssv import SSVElem
 from pyssp_standard.standard import ModelicaStandard
 from pyssp_standard.unit import BaseUnit, Unit, Units
 
-from .archive import reproducible_zip
+from .archive import open_archive, reproducible_zip
 from .config_errors import ConfigError
 from .paths import artifacts_dir
 from .scenario import Scenario, load_scenario
+from .scenario_check import check_scenario
 from .system import SystemDescription, load_system
 
 SSP_NAME = "TrasClosedLoop.ssp"
@@ -91,7 +91,7 @@ def read_experiment(ssp: Path) -> SspExperiment:
     """The DefaultExperiment, the fixed step of its ``osp:FixedStepAlgorithm`` and the parameter sets
     bound to components (the only bindings this module writes)."""
     names, values = set(), {}
-    with zipfile.ZipFile(ssp) as archive:
+    with open_archive(ssp) as archive:
         root = etree.fromstring(archive.read(SSD_NAME))
         experiment = root.find("ssd:DefaultExperiment", NAMESPACES)
         algorithm = experiment.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NAMESPACES)
@@ -118,15 +118,13 @@ def ssp_files(fmu_dir: Path, system: SystemDescription, scenario: Scenario) -> d
         if not path.is_file():
             raise ConfigError(f"{component.name}: {path} does not exist (run 'tras-cosim build' first)")
         models[component.name] = read_model_description(str(path))
-    unknown = sorted(set(scenario.start_values) - set(models))
-    if unknown:
-        raise ConfigError(f"scenario {scenario.name}: key 'start_values.{unknown[0]}': no such component")
+    check_scenario(scenario, {name: {v.name: v for v in md.modelVariables} for name, md in models.items()})
     bound = [c.name for c in system.components if scenario.start_values.get(c.name)]
     ssv_names = {name: f"resources/{scenario.name}.ssv" if len(bound) == 1
                  else f"resources/{scenario.name}.{name}.ssv" for name in bound}
     files = {SSD_NAME: system_structure(system, scenario, models, ssv_names)}
     for name, entry in ssv_names.items():
-        files[entry] = parameter_set(scenario.name, name, scenario.start_values[name], models[name])
+        files[entry] = parameter_set(scenario.name, scenario.start_values[name], models[name])
     for component in system.components:
         files[f"resources/{component.fmu}"] = (fmu_dir / component.fmu).read_bytes()
     return files
@@ -177,16 +175,14 @@ def system_structure(system: SystemDescription, scenario: Scenario, models: dict
     return _serialise(root)
 
 
-def parameter_set(name: str, component: str, values: dict[str, Any], md: Any) -> bytes:
-    """An SSV parameter set ``name`` with ``values`` (by FMU variable name) typed and united as in ``md``."""
+def parameter_set(name: str, values: dict[str, Any], md: Any) -> bytes:
+    """An SSV parameter set ``name`` with ``values`` (by FMU variable name, checked by
+    :func:`cosim.scenario_check.check_scenario`) typed and united as in ``md``."""
     variables = {v.name: v for v in md.modelVariables}
     parameters = []
     units = Units()
     for variable_name, value in values.items():
-        variable = variables.get(variable_name)
-        if variable is None or variable.causality not in ("parameter", "input"):
-            raise ConfigError(f"scenario {name}: key 'start_values.{component}.{variable_name}': "
-                              f"{component} has no parameter or input of that name")
+        variable = variables[variable_name]
         attributes = {"value": _format_value(variable.type, value)}
         if variable.type == "Real" and variable.unit:
             attributes["unit"] = variable.unit

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config_errors import ConfigError
+from .config_errors import ConfigError, read_toml
 
 SYSTEM_FILE = Path(__file__).resolve().parent / "system.toml"
 
@@ -68,10 +67,7 @@ class SystemDescription:
 def load_system(path: Path = SYSTEM_FILE) -> SystemDescription:
     """Read and check a system description."""
     where = Path(path).name
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as error:
-        raise ConfigError(f"{where}: {error}") from None
+    data = read_toml(path)
     unknown = set(data) - {"name", "description", "components", "connections"}
     if unknown:
         raise ConfigError(f"{where}: unknown key {sorted(unknown)[0]!r}")

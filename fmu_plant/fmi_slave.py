@@ -146,6 +146,10 @@ class DeclaredSlave(Fmi2Slave):
         return set_value
 
     # --- hooks for subclasses -------------------------------------------------------------------------
+    def config(self) -> Any:
+        """The core's configuration from the present parameter values; it has a ``problems()`` list."""
+        raise NotImplementedError
+
     def configure(self) -> list[str]:
         """Build the core from the parameter attributes; return the problems found (empty when valid)."""
         raise NotImplementedError
@@ -186,7 +190,7 @@ class DeclaredSlave(Fmi2Slave):
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
         try:
-            if not self.range_problems() and not self.configure():
+            if not self.parameter_problems():
                 self.publish()
         except Exception:  # noqa: BLE001 - the same problem is reported at exitInitializationMode
             pass
@@ -203,10 +207,21 @@ class DeclaredSlave(Fmi2Slave):
                     found.append(f"{var.name} = {value!r}: outside its declared range [{low}, {high}]")
         return found
 
+    def parameter_problems(self) -> list[str]:
+        """:meth:`configure` (which builds the core) when every parameter is in its declared range; else
+        the configuration's own reasons, then the declared ranges they do not cover, and no core: a
+        parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
+        declared = self.range_problems()
+        if not declared:
+            return self.configure()
+        found = self.config().problems()
+        covered = {problem.split(" = ", 1)[0] for problem in found}
+        return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
+
     def exit_initialization_mode(self) -> None:
         self.in_initialization = False
         try:
-            problems = self.range_problems() or self.configure()  # no core is built out of range
+            problems = self.parameter_problems()
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             problems = [f"initialisation failed: {type(error).__name__}: {error}"]
         if problems:

@@ -79,9 +79,10 @@ class TrasParameters:
             "the gravity torque amplitude g |(m_m l_m - m_t l_t, 2 m_cw l_cw)|":
                 self.g * math.hypot(self.m_m * self.l_m - self.m_t * self.l_t, 2.0 * self.m_cw * self.l_cw),
         }
-        overflowing = [f"{name} overflows" for name, value in derived.items() if not math.isfinite(value)]
+        overflowing = [what for what, value in derived.items() if not math.isfinite(value)]
         if overflowing:
-            return overflowing
+            name = max(self.names(), key=lambda n: abs(getattr(self, n)))
+            return [f"{name} = {getattr(self, name)!r}: {what} overflows" for what in overflowing]
         J_phi, J_psi, gravity = derived.values()
         rates = (("c_phi", "the azimuth damping rate c_phi / J_phi", self.c_phi / J_phi),
                  ("c_psi", "the pitch damping rate c_psi / J_psi", self.c_psi / J_psi),

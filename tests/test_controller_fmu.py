@@ -4,6 +4,8 @@ TrasPlant.fmu in the same process."""
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from pathlib import Path
 
 import pytest
@@ -11,8 +13,17 @@ from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FMI2_WARNING, FmuInstance
-from fmu_controller.controller import ControllerConfig, ControllerCore
+from fmu_controller.controller import (
+    MAX_COVARIANCE,
+    MAX_SAMPLES_PER_STEP,
+    MAX_THRUST_MAP_POINTS,
+    MIN_SAMPLE_TIME,
+    ControllerConfig,
+    ControllerCore,
+    check_sample_count,
+)
 from fmu_plant.plant import PlantConfig, PlantCore
+from fmu_plant.refusal import StepRefused
 
 OUTPUTS = list(ControllerCore.OUTPUTS)
 TS = 1e-3
@@ -120,6 +131,8 @@ def test_a_nan_measurement_is_discarded_naming_the_variable(controller: FmuInsta
 @pytest.mark.parametrize(("name", "value"), [
     ("eta_phi", -1.0), ("epsilon_psi", 0.0), ("T_s", 0.0), ("r_psi", -1e-6), ("q_z_phi", float("inf")),
     ("psi_move2_target", 1.2), ("phi_move3_start", 30.0), ("l_t", -0.2), ("thrust_map_points", 1),
+    ("T_s", 1e-300), ("thrust_map_points", 2147483647), ("p0_dphi", 1e300), ("q_phi", 1e300),
+    ("c_phi", 1e300), ("c_psi", 1e300), ("k_phi", 1e300), ("k_psi", 1e300), ("g", 1e300),
 ])
 def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInstance, name: str,
                                                             value: float) -> None:
@@ -128,6 +141,37 @@ def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInsta
     assert f"{name} = {value!r}" in controller.last_problem()
     assert controller.do_step(0.0, TS) == FMI2_DISCARD
     assert f"{name} = {value!r}" in controller.last_problem()
+
+
+def test_the_declared_limits_are_the_enforced_ones(controller: FmuInstance) -> None:
+    declared = {v.name: (v.min, v.max) for v in controller.model_description.modelVariables}
+    assert declared["T_s"] == (repr(MIN_SAMPLE_TIME), None) and declared["thrust_map_points"] == ("2", "10001")
+    assert declared["q_dpsi"] == ("0.0", repr(MAX_COVARIANCE))
+    start(controller, {"thrust_map_points": MAX_THRUST_MAP_POINTS, "p0_phi": MAX_COVARIANCE, "T_s": 1.0})
+    assert controller.do_step(0.0, 3.0) == FMI2_OK  # the limits themselves are allowed
+    check_sample_count(TS * MAX_SAMPLES_PER_STEP, TS)
+    with pytest.raises(StepRefused, match="MAX_SAMPLES_PER_STEP = 100000"):
+        check_sample_count(TS * (MAX_SAMPLES_PER_STEP + 1), TS)
+
+
+def test_a_step_holding_too_many_samples_is_refused_at_once_naming_the_limit(controller: FmuInstance) -> None:
+    start(controller)
+    assert controller.do_step(0.0, 1e300) == FMI2_DISCARD  # it filled the memory with sample times
+    assert controller.last_problem() == ("communicationStepSize = 1e+300 s holds 1e+303 samples of T_s = 0.001 s: "
+                                         "more than MAX_SAMPLES_PER_STEP = 100000 per step")
+
+
+def test_a_diverging_estimate_is_discarded_naming_it_without_numpy_warnings(controller: FmuInstance) -> None:
+    start(controller)
+    controller.set({"phi_m": 1e200})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        statuses = [controller.do_step(k * TS, TS) for k in range(3)]
+    assert statuses == [FMI2_OK, FMI2_OK, FMI2_DISCARD]
+    assert [str(w.message) for w in caught] == []  # overflow in the EKF's matrix products printed warnings
+    assert re.fullmatch(r"output \w+_hat = (nan|-?inf) at t = 0.003 s: the EKF estimate diverged, with the encoder "
+                        r"inputs phi_m = 1e\+200 rad and psi_m = -0.491086 rad held over the step",
+                        controller.last_problem()), controller.last_problem()
 
 
 def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance) -> None:

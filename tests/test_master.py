@@ -13,7 +13,7 @@ import pytest
 
 from cosim.cli import main
 from cosim.config_errors import ConfigError
-from cosim.master import CosimError, run_scenario
+from cosim.master import CosimError, Cosimulation, run_scenario
 from cosim.metrics import claim_results, meets_claims, tracking_metrics
 from cosim.monolithic import run_monolithic
 from cosim.results_io import read_run
@@ -129,6 +129,82 @@ def test_an_unknown_start_value_is_named(fmus: Path) -> None:
     scenario = load_scenario("paper").with_start_values("plant", {"m_main": 0.3})
     with pytest.raises(ConfigError, match=r"start_values\.plant\.m_main"):
         run_scenario(scenario, fmu_dir=fmus)
+
+
+@pytest.fixture(scope="module")
+def cosim(fmus: Path):
+    """One instantiated system: the checks below stop before any FMU call."""
+    with Cosimulation(fmu_dir=fmus) as instance:
+        yield instance
+
+
+LOOSE = [  # each was converted silently, or ended in a traceback
+    ("plant", "encoder_counts", "4096", "'4096' (a string) is not an Integer in [0, 2147483647]"),
+    ("plant", "encoder_counts", 40.5, "40.5 (a float) is not an Integer in [0, 2147483647]"),
+    ("plant", "encoder_counts", 4294971392, "4294971392 (an integer) is not an Integer in [0, 2147483647]"),
+    ("plant", "noise_seed", 1e300, "1e+300 (a float) is not an Integer in [-2147483648, 2147483647]"),
+    ("plant", "encoder_counts", math.nan, "nan (a float) is not an Integer in [0, 2147483647]"),
+    ("plant", "m_m", True, "True (a boolean) is not a Real in [0.0, inf] kg"),
+    ("plant", "m_m", "0.3", "'0.3' (a string) is not a Real in [0.0, inf] kg"),
+    ("controller", "use_reference_inputs", "false", "'false' (a string) is not a Boolean (true or false)"),
+    ("controller", "use_reference_inputs", 0, "0 (an integer) is not a Boolean (true or false)"),
+]
+
+
+@pytest.mark.parametrize(("component", "name", "value", "reason"), LOOSE, ids=[f"{c[1]}={c[2]!r}" for c in LOOSE])
+def test_a_start_value_of_another_type_is_a_one_line_error(cosim: Cosimulation, component: str, name: str,
+                                                            value: object, reason: str) -> None:
+    scenario = load_scenario("paper").with_start_values(component, {name: value})
+    with pytest.raises(ConfigError) as error:
+        cosim.initialize(scenario)
+    assert str(error.value) == f"scenario paper: key 'start_values.{component}.{name}': {reason}"
+
+
+def test_whole_numbers_stay_valid_start_values(cosim: Cosimulation) -> None:
+    scenario = replace(load_scenario("paper"), stop_time=0.01).with_start_values(
+        "plant", {"encoder_counts": 2048.0, "m_m": 1, "noise_seed": -5}).with_start_values(
+        "controller", {"use_reference_inputs": False, "thrust_map_points": 41})
+    cosim.run(scenario)
+    assert cosim.by_name["plant"].instance.get(["encoder_counts", "m_m", "noise_seed"]) == [2048, 1.0, -5]
+    cosim.reset()
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"start_values": {"plant": {"psi0": 0.1}}}, "key 'start_values.plant.psi0': plant has no parameter or input "
+                                                 "of that name; did you mean 'psi_0' or 'dpsi_0' or 'phi_0'?"),
+    ({"start_values": {"plnat": {"psi_0": 0.1}}}, "key 'start_values.plnat': no such component (the system has "
+                                                  "controller, plant)"),
+    ({"signals": [{"to": "nosuch.tau", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': no such component (the system has controller, plant)"),
+    ({"signals": [{"to": "plant.nonexistent", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'nonexistent'"),
+    ({"signals": [{"to": "plant.tau_dist_ph", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'tau_dist_ph'; did you mean 'tau_dist_phi' or 'tau_dist_psi'?"),
+    ({"signals": [{"to": "plant.m_m", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'm_m'"),
+])
+def test_an_unknown_target_is_a_one_line_error_with_the_closest_names(cosim: Cosimulation, change: dict,
+                                                                      message: str) -> None:
+    scenario = parse_scenario({"stop_time": 1.0} | change, "x.toml", "x")  # signals were silently ignored
+    with pytest.raises(ConfigError) as error:
+        cosim.initialize(scenario)
+    assert str(error.value) == f"scenario x: {message}"
+
+
+@pytest.mark.parametrize("name", ["/abs/dir", "../../../x", "a/b", ".hidden", "-rf", "", "x" * 101, 42])
+def test_a_scenario_name_is_a_safe_folder_name(tmp_path: Path, name: object) -> None:
+    with pytest.raises(ConfigError, match=r"^x.toml: key 'name' must be 1 to 100 letters, digits, '_', '.' or '-'"):
+        parse_scenario({"stop_time": 1.0, "name": name}, "x.toml", "x")
+    with pytest.raises(ConfigError, match=r"key 'name' \(the file's name, as no 'name' is set\) must be"):
+        parse_scenario({"stop_time": 1.0}, "my run.toml", "my run")
+    assert parse_scenario({"stop_time": 1.0, "name": "paper_v2.1-b"}, "x.toml", "x").name == "paper_v2.1-b"
+
+
+def test_a_scenario_file_that_is_not_utf8_is_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes("stop_time = 1.0\ndescription = 'caf\u00e9'\n".encode("latin-1"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "-q"]) == 1
+    assert capsys.readouterr().err == "tras-cosim: error: latin1.toml: not valid UTF-8: byte 0xe9 at offset 34\n"
 
 
 def test_the_readme_one_liner_builds_validates_runs_and_reports(tmp_path: Path,

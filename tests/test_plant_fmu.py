@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ from scipy.integrate import solve_ivp
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
+from fmu_plant.plant import MAX_SUBSTEPS, MIN_SUBSTEP, PlantConfig, PlantCore
 
 OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi"]
 
@@ -160,13 +162,70 @@ def test_bad_step_size_is_discarded_with_a_named_reason(plant: FmuInstance, step
     assert f"communicationStepSize = {step!r}" in plant.last_problem()
 
 
-@pytest.mark.parametrize(("name", "value"), [("m_m", -0.31), ("J_x", -1.0), ("max_substep", 0.0)])
+@pytest.mark.parametrize(("name", "value"), [
+    ("m_m", -0.31), ("J_x", -1.0), ("max_substep", 0.0), ("max_substep", 1e-300), ("noise_std_phi", 1e300),
+    ("c_phi", 1e300), ("k_psi", 1e300), ("g", 1e300), ("l_t", 1e300),
+])
 def test_impossible_parameter_is_reported_at_initialisation(plant: FmuInstance, name: str, value: float) -> None:
     plant.initialize(0.0, None, {name: value})
     assert plant.fmu.fmi2ExitInitializationMode(plant.component) == FMI2_OK  # pythonfmu: no fmi2Error here
     assert f"{name} = {value!r}" in plant.last_problem()
     assert plant.do_step(0.0, 1e-3) == FMI2_DISCARD
     assert f"{name} = {value!r}" in plant.last_problem()
+
+
+def test_the_declared_limits_are_the_enforced_ones(plant: FmuInstance) -> None:
+    declared = {v.name: (v.min, v.max) for v in plant.model_description.modelVariables}
+    assert declared["max_substep"] == (repr(MIN_SUBSTEP), None) and MIN_SUBSTEP == 1e-6
+    assert declared["noise_std_psi"] == ("0.0", repr(math.pi))
+    plant.initialize(0.0, None, {"max_substep": MIN_SUBSTEP, "noise_std_psi": math.pi})
+    plant.exit_initialization()  # the limits themselves are allowed
+    assert plant.do_step(0.0, MIN_SUBSTEP * MAX_SUBSTEPS) == FMI2_OK
+
+
+def test_a_step_needing_too_many_substeps_is_refused_at_once_naming_the_limit(plant: FmuInstance) -> None:
+    start(plant)
+    assert plant.do_step(0.0, 1e300) == FMI2_DISCARD  # it looped forever
+    assert plant.last_problem() == ("communicationStepSize = 1e+300 s needs 1e+303 RK4 substeps of max_substep "
+                                    "= 0.001 s: more than MAX_SUBSTEPS = 100000 per step")
+    assert plant.do_step(0.0, 1e-3) == FMI2_OK  # nothing was integrated: the plant goes on
+
+
+STATE = r"(phi|dphi|psi|dpsi|F_phi|F_psi) = "
+SPAN = r"from t = (\S+) s to (\S+) s"
+
+
+@pytest.mark.parametrize(("values", "step", "reason"), [
+    ({"tau_dist_phi": 1e4}, 1e-3, rf"the plant diverged in the step {SPAN}: {STATE}(-?inf|nan)\b.*"),
+    ({"dphi_0": 1e200}, 1e-3, rf"the plant diverged in the step {SPAN}: dphi = 1e\+200 overflows"),
+    ({"tau_dist_psi": 1e4}, 0.1, rf"the plant diverged in the RK4 substep {SPAN}: {STATE}.*"),
+])
+def test_a_diverging_state_is_discarded_naming_the_state_and_the_time(plant: FmuInstance, values: dict, step: float,
+                                                                     reason: str, capfd: pytest.CaptureFixture) -> None:
+    inputs = {k: v for k, v in values.items() if k.startswith("tau")}
+    start(plant, {k: v for k, v in values.items() if k not in inputs})
+    plant.set(inputs)
+    outputs = plant.real_port(OUTPUTS)
+    for k in range(100):
+        status = plant.do_step(k * step, step)
+        if status != FMI2_OK:
+            break
+        outputs.read()
+        last_good = list(outputs.values)
+    assert status == FMI2_DISCARD
+    found = re.fullmatch(reason, plant.last_problem())
+    assert found, plant.last_problem()
+    t0, t1 = float(found.group(1)), float(found.group(2))
+    assert k * step - 1e-9 <= t0 < t1 <= (k + 1) * step + 1e-9 and t1 - t0 == pytest.approx(min(step, 1e-3), rel=1e-3)
+    if k:  # the outputs stay those of the last step that was taken
+        outputs.read()
+        assert list(outputs.values) == last_good and all(map(math.isfinite, last_good))
+    assert capfd.readouterr().err == ""
+
+
+def test_the_encoders_quantise_any_finite_angle() -> None:
+    core = PlantCore(PlantConfig(phi_0=1e306, psi_0=-3e307))  # round(phi / quantum) overflowed
+    assert core.measure() == (1e306, -3e307)
 
 
 def test_the_packaged_data_matches_shared(shared_dir: Path) -> None:

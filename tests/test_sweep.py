@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import re
 import shutil
 import signal
@@ -152,6 +153,65 @@ def test_ctrl_c_keeps_the_finished_rows_and_the_next_invocation_resumes(local: t
                            echo=lambda _: None)
     assert set(outcome.kept) == done and sorted(outcome.ran) == sorted(set(range(6)) - done)
     assert rows_by_index(out) == rows_by_index(local[0])
+
+
+def _descendants(pid: int) -> list[int]:
+    """The live processes below ``pid`` (children, their children, ...), zombies excluded."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if fields[0] != "Z":
+            parents[int(entry.name)] = int(fields[1])
+    found, frontier = [], [pid]
+    while frontier:
+        children = [child for child, parent in parents.items() if parent in frontier]
+        found += children
+        frontier = children
+    return found
+
+
+def test_the_workers_exit_when_their_coordinator_is_killed(fmus: Path, tmp_path: Path) -> None:
+    campaign = tmp_path / "long.toml"  # runs of 60 s: the workers are busy when the coordinator dies
+    campaign.write_text(TINY.read_text().replace('scenario = "sweep-tiny-scenario.toml"',
+                                                 f'scenario = "{DATA / "sweep-tiny-scenario.toml"}"\nstop_time = 60.0'))
+    command = [sys.executable, "-m", "cosim.cli", "sweep", str(campaign), "--out", str(tmp_path / "out"),
+               "--workers", "2", "--fmu-dir", str(fmus), "-q"]
+    coordinator = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    below: list[int] = []
+    try:
+        deadline = time.monotonic() + 60.0
+        while len(below) < 4 and time.monotonic() < deadline:  # resource tracker, forkserver, 2 workers
+            time.sleep(0.1)
+            below = _descendants(coordinator.pid)
+        assert len(below) >= 4, below
+        coordinator.kill()
+        coordinator.wait(timeout=10)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and any(Path(f"/proc/{pid}").exists() for pid in _alive(below)):
+            time.sleep(0.1)
+        assert _alive(below) == []  # the workers, the forkserver and the resource tracker all stayed
+    finally:
+        coordinator.kill()
+        for pid in _alive(below):
+            os.kill(pid, signal.SIGKILL)
+
+
+def _alive(pids: list[int]) -> list[int]:
+    """Those of ``pids`` still running (not zombies)."""
+    alive = []
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.append(pid)
+    return alive
 
 
 def test_a_diverging_run_is_recorded_with_its_reason(fmus: Path) -> None:

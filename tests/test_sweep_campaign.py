@@ -3,6 +3,7 @@ identity and divergence: everything of ``tras-cosim sweep`` that needs no co-sim
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import tomllib
@@ -47,6 +48,9 @@ BAD = [
     ({"colour": "red"}, "unknown key 'colour'"),
     ({"runs": None}, "missing key 'runs'"),
     ({"runs": 0}, "key 'runs' must be an integer >= 1"),
+    ({"runs": 10**8}, "key 'runs' = 100000000 exceeds the limit of 100000 (MAX_RUNS)"),  # it hung, preparing
+    ({"name": "../../../x"}, "key 'name' must be 1 to 100 letters, digits, '_', '.' or '-'"),  # it escaped
+    ({"name": "/abs/dir"}, "key 'name' must be 1 to 100 letters, digits, '_', '.' or '-'"),
     ({"seed": -1}, "key 'seed' must be an integer >= 0"),
     ({"seed": 1.5}, "key 'seed' must be an integer >= 0"),
     ({"scenario": "no-such-scenario"}, "key 'scenario'"),
@@ -80,12 +84,14 @@ def test_a_malformed_campaign_names_the_key(change: dict, expected: str) -> None
     ({"parameters": {"rotor": {"m_m": 1.0}}}, "key 'parameters.rotor.m_m'"),
     ({"parameters": {"plant": {"encoder_counts": {"uniform": [1000, 4096]}}}},
      "key 'parameters.plant.encoder_counts': Integer parameters can only be fixed"),
+    ({"parameters": {"plant": {"encoder_counts": 40.5}}},
+     "key 'parameters.plant.encoder_counts': 40.5 (a float) is not an Integer in [0, 2147483647]"),
     ({"disturbances": [{"to": "plant.u_main", "time": 1.0, "amplitude": 0.1}]},
      "key 'disturbances[0].to': plant.u_main is not an unconnected input"),
     ({"disturbances": [{"to": "plant.phi", "time": 1.0, "amplitude": 0.1}]}, "key 'disturbances[0].to'"),
 ])
 def test_a_campaign_the_fmus_cannot_honour_names_the_key(fmus: FmuSet, change: dict, expected: str) -> None:
-    with pytest.raises(ConfigError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ConfigError, match=re.escape(expected)):
         fmus.check(parse(tiny_data() | change))
 
 
@@ -96,6 +102,14 @@ def test_the_cli_reports_a_malformed_campaign_in_one_line(tmp_path: Path, capsys
     assert main(["sweep", str(bad), "--out", str(tmp_path / "out"), "-q"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bad.toml: key 'runs' must be an integer >= 1" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_campaign_file_that_is_not_utf8_is_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(TINY.read_bytes().replace(b"Tests:", b"Tests \xff:"))
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "out"), "-q"]) == 1
+    assert capsys.readouterr().err.startswith("tras-cosim: error: bad.toml: not valid UTF-8: byte 0xff at offset ")
     assert not (tmp_path / "out").exists()
 
 

@@ -2,7 +2,7 @@
 
 Layout (``cosim/campaigns/robust-200.toml`` is a complete example)::
 
-    name = "robust-200"                 # defaults to the file's stem
+    name = "robust-200"                 # defaults to the file's stem; letters, digits, '_', '.', '-' only
     description = "..."
     scenario = "robust"                 # base scenario: built-in name, or a path relative to this file
     runs = 200                          # N; run indices are 0 .. N-1
@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..config_errors import ConfigError, finite_number
+from ..config_errors import ConfigError, finite_number, safe_name
 from ..scenario import Scenario, load_scenario, parse_scenario, read_named_toml
 from ..system import Endpoint
 from .scenario_toml import scenario_data
@@ -47,6 +47,9 @@ NOISE_PARAMETERS = ("noise_std_phi", "noise_std_psi")
 NOISE_SEED = "noise_seed"
 DEFAULT_MAX_ABS_ANGLE = math.pi
 """rad: half a turn, beyond anything the rig's references ask for."""
+MAX_RUNS = 100_000
+"""Runs in one campaign: as many as the five-digit run files (run-00000 .. run-99999) number; at the
+measured 20 full runs per minute of a 2-worker pool (docs/sweeps.md), 3.5 days of computing."""
 
 _KEYS = {"name", "description", "scenario", "runs", "seed", "stop_time", "max_abs_angle", "parameters",
          "noise", "disturbances"}
@@ -146,12 +149,14 @@ def _quantity(value: Any, key: str, where: str, allow_relative: bool) -> Quantit
     return Quantity(kind, a, b, relative)
 
 
-def _integer(data: dict[str, Any], key: str, where: str, minimum: int) -> int:
+def _integer(data: dict[str, Any], key: str, where: str, minimum: int, maximum: int | None = None) -> int:
     if key not in data:
         raise ConfigError(f"{where}: missing key {key!r}")
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise ConfigError(f"{where}: key {key!r} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{where}: key {key!r} = {value} exceeds the limit of {maximum} (MAX_RUNS)")
     return value
 
 
@@ -180,7 +185,7 @@ def parse_campaign(data: dict[str, Any], where: str, default_name: str, folder: 
     if unknown:
         raise ConfigError(f"{where}: unknown key {sorted(unknown)[0]!r}")
     scenario = _base_scenario(data, where, folder)
-    runs = _integer(data, "runs", where, 1)
+    runs = _integer(data, "runs", where, 1, MAX_RUNS)
     seed = _integer(data, "seed", where, 0)
     max_abs_angle = finite_number(data.get("max_abs_angle", DEFAULT_MAX_ABS_ANGLE), "max_abs_angle", where)
     if max_abs_angle <= 0.0:
@@ -202,7 +207,7 @@ def parse_campaign(data: dict[str, Any], where: str, default_name: str, folder: 
                 raise ConfigError(f"{where}: key 'noise' sets {column}, which [parameters] sets too")
     disturbances = _disturbances(data.get("disturbances", []), where)
     return Campaign(
-        name=str(data.get("name", default_name)), description=str(data.get("description", "")),
+        name=safe_name(data, where, default_name), description=str(data.get("description", "")),
         scenario=scenario, runs=runs, seed=seed, max_abs_angle=max_abs_angle, parameters=tuple(parameters),
         noise_std=noise_std, disturbances=disturbances,
         identity={**{k: v for k, v in data.items() if k not in IDENTITY_EXCLUDED},

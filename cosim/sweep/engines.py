@@ -2,9 +2,11 @@
 
 Every worker is a process of its own with one FMU pair (pythonfmu holds the GIL, so threads would not run
 in parallel). The local pool starts its workers with ``forkserver`` where the platform has it, else
-``spawn``: never ``fork``, which would copy a parent's loaded FMU libraries. Dask is imported only here,
-and only when a Dask engine is chosen; its workers receive the FMUs as bytes, so they need the
-``tras-cosim`` package but not this machine's file system.
+``spawn``: never ``fork``, which would copy a parent's loaded FMU libraries. A worker exits as soon as its
+coordinator is gone, even if the coordinator was killed (SIGKILL) and could not shut the pool down; the
+forkserver and multiprocessing's resource tracker then end too, as the workers held their pipes open.
+Dask is imported only here, and only when a Dask engine is chosen; its workers receive the FMUs as
+bytes, so they need the ``tras-cosim`` package but not this machine's file system.
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import select
 import signal
+import threading
+import time
 import uuid
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -33,9 +38,37 @@ def available_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def _ignore_interrupt() -> None:
-    """Worker initialiser: Ctrl-C is the coordinator's to handle (it lets running runs finish)."""
+COORDINATOR_POLL = 0.5
+"""s between checks that the coordinator lives, where the system cannot notify its exit (no pidfd)."""
+
+
+def _init_worker(coordinator: int) -> None:
+    """Worker initialiser: Ctrl-C is the coordinator's to handle (it lets running runs finish), and the
+    worker ends with the coordinator (process id ``coordinator``)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_after, args=(coordinator,), name="coordinator-watch", daemon=True).start()
+
+
+def _exit_after(pid: int) -> None:
+    """Wait until process ``pid`` has ended, then end this process at once (a run in progress is lost: its
+    coordinator, which would record it, is gone). The worker's parent is the forkserver, not the
+    coordinator, so the parent-death signal of prctl cannot serve here."""
+    try:
+        select.select([os.pidfd_open(pid)], [], [])  # a pidfd turns readable when its process has ended
+    except (AttributeError, OSError):  # no pidfd here (before Linux 5.3, other systems), or pid gone: poll
+        while _alive(pid):
+            time.sleep(COORDINATOR_POLL)
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, under another user
+        pass
+    return True
 
 
 class LocalEngine:
@@ -47,7 +80,7 @@ class LocalEngine:
         method = "forkserver" if "forkserver" in methods else "spawn"
         self.fmu_dir = fmus.folder.resolve()
         self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(method),
-                                        initializer=_ignore_interrupt)
+                                        initializer=_init_worker, initargs=(os.getpid(),))
         self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
 
     def submit(self, task: RunTask) -> Any:

@@ -12,7 +12,9 @@ from typing import Any
 
 from fmpy import read_model_description
 
+from ..archive import check_archive
 from ..config_errors import ConfigError
+from ..fmi_values import FmiValueError, fmi_value
 from ..master import CosimError
 from ..paths import artifacts_dir
 from ..system import SYSTEM_FILE, Endpoint, SystemDescription, load_system
@@ -47,6 +49,11 @@ class FmuSet:
                                   f"{spec.target.variable!r}")
             if spec.quantity.kind != "fixed" and variable.type != "Real":
                 raise ConfigError(f"{where}: key {key!r}: {variable.type} parameters can only be fixed")
+            if spec.quantity.kind == "fixed":
+                try:
+                    fmi_value(variable, spec.quantity.a)
+                except FmiValueError as error:
+                    raise ConfigError(f"{where}: key {key!r}: {error}") from None
         fed = {str(c.target) for c in self.system.connections}
         for i, disturbance in enumerate(campaign.disturbances):
             variable = self.variable(disturbance.target)
@@ -72,6 +79,7 @@ def load_fmus(fmu_dir: Path | None = None, system: SystemDescription | None = No
         path = folder / component.fmu
         if not path.is_file():
             raise CosimError(f"{component.name}: {path} does not exist (run 'tras-cosim build' first)")
+        check_archive(path)
         variables[component.name] = {v.name: v for v in read_model_description(str(path)).modelVariables}
         files.append((component.fmu, path.read_bytes()))
     files = sorted(set(files))
