@@ -26,7 +26,8 @@ from xml.etree import ElementTree as ET
 from pythonfmu import FmuBuilder
 
 from .archive import read_zip, reproducible_zip
-from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, artifacts_dir
+from .front_build import add_front
+from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, build_dir
 from .units import UNIT_EXPONENTS
 
 ENTRY_DIR = Path(__file__).resolve().parent / "fmu_entry"
@@ -42,7 +43,6 @@ class FmuRecipe:
     packages: tuple[str, ...]
     slave_class: str
     requirements: tuple[str, ...]
-    variable_step_size: bool
 
     def slave(self) -> type:
         """The slave class (from the installed sources) whose ``VARIABLES`` describe the FMU."""
@@ -50,19 +50,18 @@ class FmuRecipe:
         return getattr(importlib.import_module(module), name)
 
 
-PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave",
-                  (), variable_step_size=True)
+PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave", ())
 CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
-                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",), variable_step_size=False)
+                       "fmu_controller.slave.ControllerSlave", ("numpy>=1.26",))
 RECIPES = (PLANT, CONTROLLER)
 
 
 def build_all(dest: Path | None = None) -> list[Path]:
-    """Build both FMUs into ``dest`` (default: the artifacts folder), then the closed loop's SSP archive
-    from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
+    """Build both FMUs into ``dest`` (default: :func:`cosim.paths.build_dir`, never the installed package),
+    then the closed loop's SSP archive from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
     from .ssp import write_ssp
 
-    dest = artifacts_dir() if dest is None else Path(dest)
+    dest = build_dir() if dest is None else Path(dest)
     fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
     return [*fmus, write_ssp(dest)]
 
@@ -77,6 +76,7 @@ def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
         files = read_zip(raw)
     variables = recipe.slave().VARIABLES
     files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
+    files = add_front(files)
     target = dest / recipe.file_name
     target.write_bytes(_content_addressed(files))
     return target
@@ -105,7 +105,7 @@ def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: F
     try:
         return FmuBuilder.build_FMU(
             script, dest=out, project_files=project_files,
-            canHandleVariableCommunicationStepSize=recipe.variable_step_size,
+            canHandleVariableCommunicationStepSize=True,  # both FMUs take any step size
             canGetAndSetFMUstate=True, canSerializeFMUstate=True,
         )
     finally:

@@ -1,9 +1,11 @@
 """FMI 2.0 co-simulation adapter of the TRAS controller (:class:`fmu_controller.controller.ControllerCore`).
 
-Sampling: a communication step of T_s runs one sample at the step's start time with the measurement
-inputs set before the call; a step of n T_s (integer n) runs n samples at t, t + T_s, ... with those held
-inputs; any other step size is discarded with a message naming T_s. The EKF starts at
-exitInitializationMode from the inputs phi_m, psi_m present then.
+Sampling: the controller samples on the experiment's grid start + k T_s (start from fmi2SetupExperiment).
+A communication step [t, t + h) of any size runs the samples of the grid that fall inside it, in order,
+with the measurement inputs set before the call; between samples the outputs are held. So a step of T_s
+runs one sample at t, a step of n T_s runs n samples, and a step shorter than T_s runs one or none
+(:func:`fmu_controller.controller.sample_times`). The EKF starts at exitInitializationMode from the inputs
+phi_m, psi_m present then.
 """
 
 from __future__ import annotations
@@ -15,8 +17,9 @@ import numpy as np
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from fmu_plant.fmi_slave import DeclaredSlave, SlaveFailure, Var, input_var, output, param
+from fmu_plant.fmi_slave import DeclaredSlave, Var, input_var, output, param
 from fmu_plant.parameters import TrasParameters
+from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.slave import PHYSICAL_PARAMETERS
 
 from .controller import (
@@ -84,6 +87,25 @@ def _gain_parameters() -> tuple[Var, ...]:
     return tuple(found)
 
 
+def _rotor_parameters() -> tuple[Var, ...]:
+    models = "; ".join(f"{k} = a design for {v}" for k, v in ROTOR_MODELS.items())
+    found = [param("rotor_model", _C.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
+             param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
+                   "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
+    for rotor in ("main", "tail"):
+        found += [
+            param(f"K_{rotor}", getattr(_C, f"K_{rotor}"), f"Nominal model: {rotor} rotor speed gain K of "
+                  "dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s", min=0.0),
+            param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
+                  "speed loop, with rotor_model = 1", "1/s", min=0.0),
+        ]
+    found += [param("k_react_main", _C.k_react_main, "Nominal model: main motor reaction torque on the azimuth, "
+                    "k_react_main u_main cos(psi), compensated with rotor_model = 1", "N.m"),
+              param("k_react_tail", _C.k_react_tail, "Nominal model: tail motor reaction torque on the pitch, "
+                    "k_react_tail u_tail, compensated with rotor_model = 1", "N.m")]
+    return tuple(found)
+
+
 _NOMINAL = tuple(dataclasses.replace(v, description=f"Nominal model: {v.description}")
                  for v in PHYSICAL_PARAMETERS)
 _AT_INIT_PHI = ("phi_m",)
@@ -94,7 +116,7 @@ class ControllerSlave(DeclaredSlave):
     """Integral sliding mode control with a discrete EKF (Butt and Aschemann, eqs. 17-39, ERRATA applied)."""
 
     VARIABLES = _NOMINAL + (
-        param("T_s", _C.T_s, "Sample time T_s; a communication step must be an integer multiple of it", "s",
+        param("T_s", _C.T_s, "Sample time T_s: the controller samples at start + k T_s", "s",
               min=MIN_SAMPLE_TIME),
         param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
               min=0.0),
@@ -105,12 +127,16 @@ class ControllerSlave(DeclaredSlave):
         param("thrust_map_points", _C.thrust_map_points,
               "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2,
               max=MAX_THRUST_MAP_POINTS),
-    ) + _covariance_parameters() + (
+    ) + _rotor_parameters() + _covariance_parameters() + (
         param("use_reference_inputs", False,
               "Track the reference inputs *_ref_in instead of the internal reference moves"),
     ) + _move_parameters() + (
         input_var("phi_m", 0.0, "Azimuth encoder reading", "rad"),
         input_var("psi_m", 0.0, "Pitch encoder reading", "rad"),
+        input_var("omega_main", 0.0, "Main rotor tachometer reading (with rotor_model = 1 and use_tachometers)",
+                  "rpm"),
+        input_var("omega_tail", 0.0, "Tail rotor tachometer reading (with rotor_model = 1 and use_tachometers)",
+                  "rpm"),
         input_var("phi_ref_in", 0.0, "External azimuth reference (with use_reference_inputs)", "rad"),
         input_var("dphi_ref_in", 0.0, "External azimuth reference rate (with use_reference_inputs)", "rad/s"),
         input_var("ddphi_ref_in", 0.0, "External azimuth reference acceleration (with use_reference_inputs)",
@@ -121,10 +147,12 @@ class ControllerSlave(DeclaredSlave):
                   "rad/s2"),
         output("u_main", "Main rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
         output("u_tail", "Tail rotor PWM command, saturated to [-1, 1]", "1", (), "discrete"),
-        output("F_phi_cmd", "Tail rotor thrust demanded by the control law (before saturation)", "N", (),
-               "discrete"),
-        output("F_psi_cmd", "Main rotor thrust demanded by the control law (before saturation)", "N", (),
-               "discrete"),
+        output("F_phi_cmd", "Tail rotor thrust demanded of the rotor (before saturation)", "N", (), "discrete"),
+        output("F_psi_cmd", "Main rotor thrust demanded of the rotor (before saturation)", "N", (), "discrete"),
+        output("omega_main_cmd", "Main rotor speed demanded by the speed loop (rotor_model = 1); the static "
+               "speed of u_main with rotor_model = 0", "rpm", (), "discrete"),
+        output("omega_tail_cmd", "Tail rotor speed demanded by the speed loop (rotor_model = 1); the static "
+               "speed of u_tail with rotor_model = 0", "rpm", (), "discrete"),
         output("phi_hat", "EKF estimate of the azimuth", "rad", _AT_INIT_PHI, "discrete"),
         output("dphi_hat", "EKF estimate of the azimuth rate", "rad/s", (), "discrete"),
         output("psi_hat", "EKF estimate of the pitch", "rad", _AT_INIT_PSI, "discrete"),
@@ -154,6 +182,8 @@ class ControllerSlave(DeclaredSlave):
         parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
         scalars = {name: float(getattr(self, name)) for name in ControllerConfig.scalar_names()}
         scalars["thrust_map_points"] = int(self.thrust_map_points)
+        scalars["rotor_model"] = int(self.rotor_model)
+        scalars["use_tachometers"] = bool(self.use_tachometers)
         moves = {f"{axis}_moves": tuple(
             Move(*(float(getattr(self, f"{axis}_move{i}_{field}")) for field in FIELDS))
             for i in range(1, MAX_MOVES + 1)) for axis in _AXIS_NAMES}
@@ -183,15 +213,12 @@ class ControllerSlave(DeclaredSlave):
     def step(self, current_time: float, step_size: float) -> None:
         core = self.core
         check_sample_count(step_size, core.config.T_s)
-        try:
-            times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
-        except ValueError as error:
-            raise SlaveFailure(str(error)) from None
+        times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
         reference = None
         if self.use_reference_inputs:
             reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)
-        phi_m, psi_m = self.phi_m, self.psi_m
+        phi_m, psi_m, omega_main, omega_tail = self.phi_m, self.psi_m, self.omega_main, self.omega_tail
         for t in times:
-            core.sample(t, phi_m, psi_m, reference)
+            core.sample(t, phi_m, psi_m, reference, omega_main, omega_tail)
         for message in core.drain_warnings():
             self.log(message, Fmi2Status.warning)

@@ -8,9 +8,9 @@ Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which
 input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
 
 - a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
-  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message; a
-  parameter outside the ``min``/``max`` that ``VARIABLES`` declares (and the modelDescription states) is
-  one of them;
+  variable and the value (the FMU's C front, ``cosim/fmi_front/``, turns it into an fmi2Error return), and
+  every later ``fmi2DoStep`` returns fmi2Discard with the same message; a parameter outside the
+  ``min``/``max`` that ``VARIABLES`` declares (and the modelDescription states) is one of them;
 - a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
   log message naming the variable and the value; so does a step that would exceed the core's work limit
   (:class:`~fmu_plant.refusal.StepRefused`, naming the value and the limit);

@@ -116,6 +116,8 @@ def test_two_builds_of_one_fmu_keep_their_own_code_in_one_process(plant_fmu: Pat
     other.write_bytes(buffer.getvalue())
     first, second, again = (FmuInstance(path, "plant") for path in (plant_fmu, other, plant_fmu))
     try:
+        for instance in (first, second, again):
+            instance.initialize(0.0, None, {})
         assert [i.get(["m_m"])[0] for i in (first, second, again)] == [0.31176, 0.5, 0.31176]
     finally:
         for instance in (first, second, again):

@@ -14,11 +14,11 @@ from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
 from scipy.integrate import solve_ivp
 
-from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FmuInstance
+from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
 from fmu_plant.plant import MAX_SUBSTEPS, MIN_SUBSTEP, PlantConfig, PlantCore
 
-OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi"]
+OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi", "omega_main", "omega_tail"]
 
 
 @pytest.fixture
@@ -168,10 +168,10 @@ def test_bad_step_size_is_discarded_with_a_named_reason(plant: FmuInstance, step
 ])
 def test_impossible_parameter_is_reported_at_initialisation(plant: FmuInstance, name: str, value: float) -> None:
     plant.initialize(0.0, None, {name: value})
-    assert plant.fmu.fmi2ExitInitializationMode(plant.component) == FMI2_OK  # pythonfmu: no fmi2Error here
+    assert plant.fmu.dll.fmi2ExitInitializationMode(plant.component) == FMI2_ERROR
     assert f"{name} = {value!r}" in plant.last_problem()
-    assert plant.do_step(0.0, 1e-3) == FMI2_DISCARD
-    assert f"{name} = {value!r}" in plant.last_problem()
+    assert plant.do_step(0.0, 1e-3) == FMI2_ERROR
+    assert plant.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
 def test_the_declared_limits_are_the_enforced_ones(plant: FmuInstance) -> None:
@@ -191,14 +191,15 @@ def test_a_step_needing_too_many_substeps_is_refused_at_once_naming_the_limit(pl
     assert plant.do_step(0.0, 1e-3) == FMI2_OK  # nothing was integrated: the plant goes on
 
 
-STATE = r"(phi|dphi|psi|dpsi|F_phi|F_psi) = "
+STATE = r"(phi|dphi|psi|dpsi|F_phi|F_psi|omega_tail|omega_main) = "
 SPAN = r"from t = (\S+) s to (\S+) s"
 
 
 @pytest.mark.parametrize(("values", "step", "reason"), [
     ({"tau_dist_phi": 1e4}, 1e-3, rf"the plant diverged in the step {SPAN}: {STATE}(-?inf|nan)\b.*"),
-    ({"dphi_0": 1e200}, 1e-3, rf"the plant diverged in the step {SPAN}: dphi = 1e\+200 overflows"),
+    ({"dphi_0": 1e200}, 1e-3, rf"the plant diverged in the step {SPAN}: dphi = 1e\+200 overflows \(ValueError: .*\)"),
     ({"tau_dist_psi": 1e4}, 0.1, rf"the plant diverged in the RK4 substep {SPAN}: {STATE}.*"),
+    ({"tau_dist_phi": 1e4, "rotor_model": 1}, 1e-3, rf"the plant diverged in the step {SPAN}: {STATE}.*"),
 ])
 def test_a_diverging_state_is_discarded_naming_the_state_and_the_time(plant: FmuInstance, values: dict, step: float,
                                                                      reason: str, capfd: pytest.CaptureFixture) -> None:
