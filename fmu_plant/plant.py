@@ -9,6 +9,8 @@ with fixed RK4 substeps no longer than ``max_substep``. The actuators are one of
 - ``rotor_model = 1``, the vendor's model (:mod:`fmu_plant.rotor`): each rotor's speed is a state,
   dw/dt = K (u - u_ss(w)), the thrust is F(w), and the motors' reaction torques act on both axes.
 
+The work per call is bounded (:data:`MAX_SUBSTEPS`), and a state that stops being finite is refused with
+its name and time, never returned.
 """
 
 from __future__ import annotations
@@ -19,13 +21,25 @@ from dataclasses import dataclass
 from typing import Any
 
 from .actuators import RotorActuators, ThrustActuators
-from .parameters import DEFAULTS, ROTOR_DEFAULTS, TrasParameters
+from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, TrasParameters
+from .refusal import StepRefused
 from .thrust import VENDOR_TABLES, RotorCharacteristics
 from .tras_model import TrasModel
 
 ROTOR_MODELS = {0: "the paper's static thrust (optionally lagged by tau_main, tau_tail)",
                 1: "the vendor's rotor speed dynamics with reaction torques"}
 """The values of ``rotor_model`` and what each means."""
+ACTUATOR_STATES = {0: ("F_phi", "F_psi"), 1: ("omega_tail", "omega_main")}
+"""The names of the two actuator states (tail, main) of each ``rotor_model``."""
+MAX_SUBSTEPS = 100_000
+"""RK4 substeps one :meth:`PlantCore.advance` may take: a step of 100 s at the default 1 ms substep, longer
+than the 60 s experiment; at about 4 us per substep (measured), at most about 0.4 s of work per step."""
+MIN_SUBSTEP = MIN_TIME_STEP
+"""s: the shortest ``max_substep``."""
+MAX_NOISE_STD = math.pi
+"""rad: the largest encoder noise standard deviation; noise beyond half a turn carries no angle."""
+_WHOLE_QUANTA = 2.0**52
+"""Quanta beyond which quantisation is the identity for doubles."""
 
 
 @dataclass(frozen=True)
@@ -66,6 +80,8 @@ class PlantConfig:
                 found.append(f"{name} = {value!r}: must not be negative")
             elif name.startswith("K_") and value <= 0.0:
                 found.append(f"{name} = {value!r}: must be positive")
+            elif name.startswith("noise_std") and value > MAX_NOISE_STD:
+                found.append(f"{name} = {value!r}: must not exceed pi rad (MAX_NOISE_STD)")
         if self.rotor_model not in ROTOR_MODELS:
             found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
                          + "; ".join(f"{k} ({v})" for k, v in ROTOR_MODELS.items()))
@@ -73,11 +89,21 @@ class PlantConfig:
             found += [f"{name} = {getattr(self, name)!r}: a first-order thrust lag belongs to rotor_model = 0; "
                       "rotor_model = 1 has the rotors' speed dynamics (K_main, K_tail) instead"
                       for name in ("tau_main", "tau_tail") if getattr(self, name) != 0.0]
-        if not (math.isfinite(self.max_substep) and self.max_substep > 0.0):
-            found.append(f"max_substep = {self.max_substep!r}: must be positive")
+        if not (math.isfinite(self.max_substep) and self.max_substep >= MIN_SUBSTEP):
+            found.append(f"max_substep = {self.max_substep!r}: must be at least {MIN_SUBSTEP!r} s (MIN_SUBSTEP)")
         if self.encoder_counts < 0:
             found.append(f"encoder_counts = {self.encoder_counts!r}: must be 0 (ideal) or positive")
         return found
+
+
+def substep_count(step: float, max_substep: float) -> int:
+    """The number of equal RK4 substeps no longer than ``max_substep`` (s) in ``step`` (s); a
+    :class:`StepRefused` naming both beyond :data:`MAX_SUBSTEPS`."""
+    ratio = step / max_substep
+    if not ratio <= MAX_SUBSTEPS:
+        raise StepRefused(f"communicationStepSize = {step!r} s needs {ratio:.3g} RK4 substeps of max_substep = "
+                          f"{max_substep!r} s: more than MAX_SUBSTEPS = {MAX_SUBSTEPS} per step")
+    return max(1, math.ceil(ratio - 1e-9))
 
 
 class PlantCore:
@@ -130,13 +156,20 @@ class PlantCore:
         if self.config.noise_std_psi > 0.0:
             psi += self.rng.gauss(0.0, self.config.noise_std_psi)
         q = self.quantum
-        if q > 0.0:
-            phi, psi = q * round(phi / q), q * round(psi / q)
+        if q > 0.0:  # beyond 2**52 quanta a double is already a whole number of them (and round() overflows)
+            if abs(phi) < _WHOLE_QUANTA * q:
+                phi = q * round(phi / q)
+            if abs(psi) < _WHOLE_QUANTA * q:
+                psi = q * round(psi / q)
         return phi, psi
 
-    def advance(self, step: float) -> None:
-        """Integrate over ``step`` seconds with the held inputs, then sample the encoders."""
-        n = max(1, math.ceil(step / self.config.max_substep - 1e-9))
+    def advance(self, step: float, start: float = 0.0) -> None:
+        """Integrate from ``start`` over ``step`` seconds with the held inputs, then sample the encoders.
+
+        A :class:`StepRefused` names the limit if the step needs too many substeps, or the state that
+        stopped being finite and when; the state is then left as it was at ``start``.
+        """
+        n = substep_count(step, self.config.max_substep)
         h = step / n
         stage, a0, a1 = self.actuators.hold(self.u_main, self.u_tail, self.actuator_tail, self.actuator_main)
         acc = self.model.accelerations
@@ -144,29 +177,48 @@ class PlantCore:
         x0, x1, x2, x3 = self.phi, self.dphi, self.psi, self.dpsi
         hh = 0.5 * h
         h6 = h / 6.0
-        for _ in range(n):
-            # RK4 on [phi, dphi, psi, dpsi] and the actuator states a0 (tail), a1 (main).
-            F0, F1, r0, r1 = stage(a0, a1)
-            a1_, b1 = acc(x0, x1, x2, x3, F0, F1, zp, zq)
-            F0, F1, s0, s1 = stage(a0 + hh * r0, a1 + hh * r1)
-            a2, b2 = acc(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
-            v1b, v3b = x1 + hh * a1_, x3 + hh * b1
-            F0, F1, t0, t1 = stage(a0 + hh * s0, a1 + hh * s1)
-            a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
-            v1c, v3c = x1 + hh * a2, x3 + hh * b2
-            F0, F1, q0, q1 = stage(a0 + h * t0, a1 + h * t1)
-            a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
-            v1d, v3d = x1 + h * a3, x3 + h * b3
-            x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
-            x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
-            x1 += h6 * (a1_ + 2.0 * a2 + 2.0 * a3 + a4)
-            x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-            a0 += h6 * (r0 + 2.0 * s0 + 2.0 * t0 + q0)
-            a1 += h6 * (r1 + 2.0 * s1 + 2.0 * t1 + q1)
+        i, failure = 0, None
+        try:
+            for i in range(n):  # noqa: B007 - i tells when a divergence happened
+                # RK4 on [phi, dphi, psi, dpsi] and the actuator states a0 (tail), a1 (main).
+                F0, F1, r0, r1 = stage(a0, a1)
+                a1_, b1 = acc(x0, x1, x2, x3, F0, F1, zp, zq)
+                F0, F1, s0, s1 = stage(a0 + hh * r0, a1 + hh * r1)
+                a2, b2 = acc(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
+                v1b, v3b = x1 + hh * a1_, x3 + hh * b1
+                F0, F1, t0, t1 = stage(a0 + hh * s0, a1 + hh * s1)
+                a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
+                v1c, v3c = x1 + hh * a2, x3 + hh * b2
+                F0, F1, q0, q1 = stage(a0 + h * t0, a1 + h * t1)
+                a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
+                v1d, v3d = x1 + h * a3, x3 + h * b3
+                x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
+                x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
+                x1 += h6 * (a1_ + 2.0 * a2 + 2.0 * a3 + a4)
+                x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                a0 += h6 * (r0 + 2.0 * s0 + 2.0 * t0 + q0)
+                a1 += h6 * (r1 + 2.0 * s1 + 2.0 * t1 + q1)
+        except (ArithmeticError, ValueError, IndexError) as error:  # math.cos(inf), a table lookup at nan, ...
+            failure = error
+        state = (x0, x1, x2, x3, a0, a1)
+        if failure is not None or not all(map(math.isfinite, state)):
+            span = (start + i * h, start + (i + 1) * h) if failure is not None else (start, start + step)
+            raise StepRefused(self._divergence(state, *span, "RK4 substep" if failure and n > 1 else "step", failure))
         self.phi, self.dphi, self.psi, self.dpsi = x0, x1, x2, x3
         self.actuator_tail, self.actuator_main = a0, a1
         self._publish_actuators()
         self.phi_m, self.psi_m = self.measure()
+
+    def _divergence(self, state: tuple[float, ...], t0: float, t1: float, what: str,
+                    failure: Exception | None) -> str:
+        """The reason for a substep or step from ``t0`` to ``t1`` (s) that left the finite numbers."""
+        names = ("phi", "dphi", "psi", "dpsi") + ACTUATOR_STATES[self.config.rotor_model]
+        named = [f"{name} = {value}" for name, value in zip(names, state, strict=True) if not math.isfinite(value)]
+        if not named:  # a stage overflowed: name the largest state it started from
+            name, value = max(zip(names, state, strict=True), key=lambda item: abs(item[1]))
+            named = [f"{name} = {value:.6g} overflows"]
+        cause = f" ({type(failure).__name__}: {failure})" if failure is not None else ""
+        return f"the plant diverged in the {what} from t = {t0:.6g} s to {t1:.6g} s: {', '.join(named)}{cause}"
 
     # --- state snapshot (JSON-safe) -------------------------------------------------------------------
     STATE_FIELDS = ("u_main", "u_tail", "tau_dist_phi", "tau_dist_psi", "phi", "dphi", "psi", "dpsi",
