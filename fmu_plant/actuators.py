@@ -3,6 +3,7 @@
 Each model has two states per plant, one per rotor (tail first, as F_phi comes first), and for a held PWM gives a
 ``stage(a_tail, a_main) -> (F_phi, F_psi, da_tail/dt, da_main/dt)`` function: the forces on the axes' levers (N)
 and the states' rates at a state. Forces, rates and states are floats: this runs four times per RK4 substep.
+Static thrust has no stage function (``None``): its states are the constant forces.
 
 - :class:`ThrustActuators` (``rotor_model = 0``, the paper's): the states are the thrusts F_phi, F_psi (N), each
   static (F = F_ss(u)) or behind a first-order lag of time constant tau (s): dF/dt = (F_ss(u) - F) / tau.
@@ -44,9 +45,9 @@ class ThrustActuators:
         """The states (F_phi, F_psi) at rest under the PWMs."""
         return self.static_thrusts(u_main, u_tail)
 
-    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage, float, float]:
-        """The stage function for one step with these PWMs held, and the states to start it from (a static rotor
-        jumps to its static thrust)."""
+    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage | None, float, float]:
+        """The stage function for one step with these PWMs held (None when both rotors are static), and the states
+        to start it from (a static rotor jumps to its static thrust)."""
         Fs_phi, Fs_psi = self.static_thrusts(u_main, u_tail)
         tau_tail, tau_main = self.tau_tail, self.tau_main
         if tau_tail <= 0.0:
@@ -54,12 +55,11 @@ class ThrustActuators:
         if tau_main <= 0.0:
             a_main = Fs_psi
         if tau_tail <= 0.0 and tau_main <= 0.0:
-            def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
-                return Fs_phi, Fs_psi, 0.0, 0.0
-        else:
-            def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
-                return (f_phi, f_psi, (Fs_phi - f_phi) / tau_tail if tau_tail > 0.0 else 0.0,
-                        (Fs_psi - f_psi) / tau_main if tau_main > 0.0 else 0.0)
+            return None, a_tail, a_main
+
+        def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
+            return (f_phi, f_psi, (Fs_phi - f_phi) / tau_tail if tau_tail > 0.0 else 0.0,
+                    (Fs_psi - f_psi) / tau_main if tau_main > 0.0 else 0.0)
         return stage, a_tail, a_main
 
     def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:
@@ -89,11 +89,11 @@ class RotorActuators:
         """The stage function for one step with these PWMs held, and the states to start it from."""
         u_main, u_tail = saturate(u_main), saturate(u_tail)
         R_phi, R_psi = reaction_forces(u_main, u_tail, self.l_t, self.l_m, self.k_react_main, self.k_react_tail)
-        tail, main = self.tail.rate_and_thrust, self.main.rate_and_thrust
+        tail, main = self.tail.held(u_tail), self.main.held(u_main)
 
         def stage(w_tail: float, w_main: float) -> tuple[float, float, float, float]:
-            rate_tail, F_tail = tail(u_tail, w_tail)
-            rate_main, F_main = main(u_main, w_main)
+            rate_tail, F_tail = tail(w_tail)
+            rate_main, F_main = main(w_main)
             return F_tail + R_phi, F_main + R_psi, rate_tail, rate_main
         return stage, a_tail, a_main
 

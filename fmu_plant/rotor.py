@@ -24,6 +24,7 @@ and eqs. (8)-(14) take them unchanged.
 from __future__ import annotations
 
 import bisect
+from collections.abc import Callable
 
 from .thrust import RotorTable
 
@@ -65,6 +66,28 @@ class RotorDynamics:
         i = min(bisect.bisect_right(speed, w) - 1, self._last)
         dw = w - speed[i]
         return self.K * (u - (self._u[i] + self._du_dw[i] * dw)), self._force[i] + self._dF_dw[i] * dw
+
+    def held(self, u: float) -> Callable[[float], tuple[float, float]]:
+        """:meth:`rate_and_thrust` with the PWM ``u`` held, as a function of the speed alone (the plant's RK4
+        stages call it four times per substep: everything it needs is bound locally)."""
+        speed, u_start, du_dw, force, dF_dw, last, K = (self._speed, self._u, self._du_dw, self._force, self._dF_dw,
+                                                       self._last, self.K)
+        low, high = speed[0], speed[-1]
+        rate_low, rate_high, force_low, force_high = K * (u - u_start[0]), K * (u - u_start[-1]), force[0], force[-1]
+        lookup = bisect.bisect_right
+        segment = [0]  # the last stage's table segment: the next stage is nearly always on it too
+
+        def rate_and_thrust(w: float) -> tuple[float, float]:
+            if w <= low:
+                return rate_low, force_low
+            if w >= high:
+                return rate_high, force_high
+            i = segment[0]
+            if not speed[i] <= w < speed[i + 1]:
+                i = segment[0] = min(lookup(speed, w) - 1, last)
+            dw = w - speed[i]
+            return K * (u - (u_start[i] + du_dw[i] * dw)), force[i] + dF_dw[i] * dw
+        return rate_and_thrust
 
     def thrust(self, w: float) -> float:
         """F(w): the thrust (N) at speed ``w`` (rpm)."""
