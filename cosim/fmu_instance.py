@@ -32,6 +32,9 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from .archive import check_archive
+from .fmi_values import FmiValueError, fmi_value
+
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
 
@@ -121,6 +124,7 @@ class FmuInstance:
     def __init__(self, path: Path, name: str, logging_on: bool = True) -> None:
         self.path = Path(path)
         self.name = name
+        check_archive(self.path)
         self.model_description = read_model_description(str(self.path))
         self._extraction = _Extraction(self.path)
         self.unzip_dir = str(self._extraction.folder)
@@ -171,16 +175,16 @@ class FmuInstance:
     # --- lifecycle ----------------------------------------------------------------------------------------
     def initialize(self, start_time: float, stop_time: float | None, start_values: dict[str, Any]) -> None:
         """setupExperiment, start values, enterInitializationMode (exit is left to the caller)."""
-        fmu = self.fmu
-        self.check(fmu.fmi2SetupExperiment(self.component, 0, 0.0, start_time,
+        dll = self.fmu.dll  # the raw functions: fmpy's wrappers raise their own exception on an Error
+        self.check(dll.fmi2SetupExperiment(self.component, 0, 0.0, start_time,
                                            int(stop_time is not None), stop_time or 0.0), "setupExperiment")
         self.set(start_values)
-        self.check(fmu.fmi2EnterInitializationMode(self.component), "enterInitializationMode")
+        self.check(dll.fmi2EnterInitializationMode(self.component), "enterInitializationMode")
 
     def exit_initialization(self) -> None:
         """exitInitializationMode; an Error message logged during it counts as a failure too."""
         since = len(self.messages)
-        self.check(self.fmu.fmi2ExitInitializationMode(self.component), "exitInitializationMode")
+        self.check(self.fmu.dll.fmi2ExitInitializationMode(self.component), "exitInitializationMode")
         errors = [m for m in self.messages[since:] if m.status >= FMI2_ERROR]
         if errors:
             raise FmuCallError(f"{self.name}: exitInitializationMode logged an error: {errors[-1].text}")
@@ -191,7 +195,7 @@ class FmuInstance:
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation."""
-        self.check(self.fmu.fmi2Reset(self.component), "reset")
+        self.check(self.fmu.dll.fmi2Reset(self.component), "reset")
 
     def close(self) -> None:
         """Terminate (if possible), free the instance and remove the extracted files."""
@@ -211,13 +215,17 @@ class FmuInstance:
             raise KeyError(f"{self.name} has no variable {name!r}") from None
 
     def set(self, values: dict[str, Any]) -> None:
-        """Set values by name, each with the setter of its FMI type."""
+        """Set values by name, each with the setter of its FMI type; a value of another type (``"4096"`` or
+        ``40.5`` for an Integer, ``true`` for a Real) is an :class:`FmiValueError` naming the variable."""
         setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
                    "String": self.fmu.setString}
         for name, value in values.items():
             var = self.variable(name)
-            convert = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[var.type]
-            setters[var.type]([var.valueReference], [convert(value)])
+            try:
+                typed = fmi_value(var, value)
+            except FmiValueError as error:
+                raise FmiValueError(f"{self.name}.{name}: {error}") from None
+            setters[var.type]([var.valueReference], [typed])
 
     def get(self, names: list[str]) -> list[Any]:
         """Values by name, each with the getter of its FMI type."""

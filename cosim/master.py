@@ -13,7 +13,7 @@ depend on the step prepared before it: getReal writes straight into the recordin
 signals are written only at the steps where they change.
 
 A run that stops early keeps its whole rows and says why in one line (:class:`RunStopped`): an FMU's
-error, a divergence (an FMU's message starting with ``diverged:``), Ctrl-C (SIGINT only sets a flag that
+error, a divergence (an FMU's message that says "diverged"), Ctrl-C (SIGINT only sets a flag that
 the loop looks at after each block, so no KeyboardInterrupt is ever raised inside an FMU's Python code),
 or a results file that cannot be written. :func:`run_scenario` then still writes ``run.json``, marking
 the run's ``status``.
@@ -41,12 +41,13 @@ from .fmu_instance import FMI2_WARNING, STATUS_NAMES, FmuCallError, FmuInstance,
 from .paths import artifacts_dir
 from .recording import BLOCK_ROWS, OutputError, Recorder, output_error
 from .scenario import Scenario, Signal
+from .scenario_check import check_scenario
 from .system import SYSTEM_FILE, SystemDescription, load_system
 
 GRID_RESOLUTION = 1e-6
 """The time grid start + k step must resolve the step: ulp(|t|) <= GRID_RESOLUTION * step at every t."""
-DIVERGED = "diverged: "
-"""How an FMU's message (and the master's) starts when the model's numbers blew up."""
+DIVERGED = "diverged"
+"""The word in an FMU's message that makes the master report the stop as a divergence."""
 
 
 class CosimError(RuntimeError):
@@ -232,15 +233,8 @@ class Cosimulation:
                     node.signals.append((names.index(signal.target.variable), signal))
 
     def _check_start_values(self, scenario: Scenario) -> None:
-        for component, values in scenario.start_values.items():
-            if component not in self.by_name:
-                raise ConfigError(f"scenario {scenario.name}: key 'start_values.{component}': no such component")
-            node = self.by_name[component]
-            for name in values:
-                variable = node.instance.variables.get(name)
-                if variable is None or variable.causality not in ("parameter", "input"):
-                    raise ConfigError(f"scenario {scenario.name}: key 'start_values.{component}.{name}': "
-                                      f"{component} has no parameter or input of that name")
+        """Start values and signal targets against the FMUs' variables (:mod:`cosim.scenario_check`)."""
+        check_scenario(scenario, {node.name: node.instance.variables for node in self.nodes})
 
     def initialize(self, scenario: Scenario) -> None:
         """setupExperiment, start values, initialisation with the initial outputs propagated."""
@@ -443,8 +437,8 @@ class Cosimulation:
         node = self.nodes[stopped.position]
         reason = node.instance.last_problem()
         when = f" at t = {stopped.t:.6g} s"
-        if reason.startswith(DIVERGED):  # our FMUs end the message with the time; add it where it is missing
-            return RunDiverged(f"{DIVERGED}{node.name}: {reason[len(DIVERGED):]}{'' if ' at t = ' in reason else when}")
+        if DIVERGED in reason:
+            return RunDiverged(f"diverged: {node.name}: {reason}{when}")
         return RunStopped(f"{node.name}: {stopped.call} returned {STATUS_NAMES[stopped.status]}{when}: "
                           f"{reason or 'no message logged'}")
 

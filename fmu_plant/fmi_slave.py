@@ -8,12 +8,15 @@ Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which
 input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
 
 - a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
-  variable and the value, and every later ``fmi2DoStep`` returns fmi2Discard with the same message;
+  variable and the value (the FMU's C front, ``cosim/fmi_front/``, turns it into an fmi2Error return), and
+  every later ``fmi2DoStep`` returns fmi2Discard with the same message; a parameter outside the
+  ``min``/``max`` that ``VARIABLES`` declares (and the modelDescription states) is one of them;
 - a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
-  log message naming the variable and the value;
-- numbers that blow up inside a step (an ``ArithmeticError`` such as an overflow, a math function handed a
-  non-finite number, or a non-finite output) make it return fmi2Discard with a message that starts with
-  ``diverged:`` and ends with the step's time, the form the master reports as a divergence;
+  log message naming the variable and the value; so does a step that would exceed the core's work limit
+  (:class:`~fmu_plant.refusal.StepRefused`, naming the value and the limit);
+- a step whose outputs are not finite (the model diverged) returns fmi2Discard naming the output and the
+  time, and keeps the outputs of the last good step; a message about a divergence says "diverged" (the
+  master reports such a stop as a divergence);
 - any other failure inside a step is logged with its reason and also returns fmi2Discard.
 
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
@@ -31,6 +34,8 @@ from typing import Any, ClassVar
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
+
+from .refusal import StepRefused
 
 
 @dataclass(frozen=True)
@@ -92,12 +97,8 @@ _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunab
 _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
 
 
-class SlaveFailure(Exception):
+class SlaveFailure(StepRefused):
     """A problem that the slave reports with fmi2Discard and a logged reason, not with fmi2Fatal."""
-
-
-DIVERGED = "diverged: "
-"""The start of the message of a step whose numbers blew up (the master reports it as a divergence)."""
 
 
 def _tuple_getter(getter: type, names: tuple[str, ...]) -> Any:
@@ -106,11 +107,6 @@ def _tuple_getter(getter: type, names: tuple[str, ...]) -> Any:
         single = getter(names[0])
         return lambda obj: (single(obj),)
     return getter(*names)
-
-
-def _is_diverging(error: Exception) -> bool:
-    """An overflow or division by zero, or a math function handed an infinite or out-of-range number."""
-    return isinstance(error, ArithmeticError) or (isinstance(error, ValueError) and str(error) == "math domain error")
 
 
 class _Accessors:
@@ -189,11 +185,13 @@ class DeclaredSlave(Fmi2Slave):
 
     A subclass implements :meth:`configure` (parameters to a new ``self.core``, or a list of problems) and
     :meth:`step` (one communication step). The core has the attributes named in ``OUTPUTS`` and JSON-safe
-    ``snapshot()`` / ``restore(state)`` methods.
+    ``snapshot()`` / ``restore(state)`` methods. ``STATE_ATTRIBUTES`` names the slave's own attributes,
+    beyond the variables and the core, that the FMU's future depends on (saved with the FMU state).
     """
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
     OUTPUTS: ClassVar[tuple[str, ...]] = ()
+    STATE_ATTRIBUTES: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -241,6 +239,10 @@ class DeclaredSlave(Fmi2Slave):
         return set_value
 
     # --- hooks for subclasses -------------------------------------------------------------------------
+    def config(self) -> Any:
+        """The core's configuration from the present parameter values; it has a ``problems()`` list."""
+        raise NotImplementedError
+
     def configure(self) -> list[str]:
         """Build the core from the parameter attributes; return the problems found (empty when valid)."""
         raise NotImplementedError
@@ -250,13 +252,8 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def publish(self) -> None:
-        """Copy the core's outputs to the output attributes; a SlaveFailure if one is not finite."""
-        values = self._read_outputs(self.core)
-        if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
-            for name, value in zip(self.OUTPUTS, values, strict=True):
-                if not math.isfinite(value):
-                    raise SlaveFailure(f"{DIVERGED}output {name} = {value!r}")
-        self._published[:] = values
+        """Copy the core's outputs to the output attributes."""
+        self._published[:] = self._read_outputs(self.core)
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
@@ -286,15 +283,38 @@ class DeclaredSlave(Fmi2Slave):
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
         try:
-            if not self.configure():
+            if not self.parameter_problems():
                 self.publish()
         except Exception:  # noqa: BLE001 - the same problem is reported at exitInitializationMode
             pass
 
+    def range_problems(self) -> list[str]:
+        """Parameters outside the range their declaration states, each as 'name = value: reason'."""
+        found = []
+        for var in self.VARIABLES:
+            if var.causality == "parameter" and (var.min is not None or var.max is not None):
+                value = getattr(self, var.name)
+                if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):
+                    low = "-inf" if var.min is None else repr(var.min)
+                    high = "inf" if var.max is None else repr(var.max)
+                    found.append(f"{var.name} = {value!r}: outside its declared range [{low}, {high}]")
+        return found
+
+    def parameter_problems(self) -> list[str]:
+        """:meth:`configure` (which builds the core) when every parameter is in its declared range; else
+        the configuration's own reasons, then the declared ranges they do not cover, and no core: a
+        parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
+        declared = self.range_problems()
+        if not declared:
+            return self.configure()
+        found = self.config().problems()
+        covered = {problem.split(" = ", 1)[0] for problem in found}
+        return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
+
     def exit_initialization_mode(self) -> None:
         self.in_initialization = False
         try:
-            problems = self.configure()
+            problems = self.parameter_problems()
             if not problems:
                 self.publish()
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
@@ -315,16 +335,16 @@ class DeclaredSlave(Fmi2Slave):
             if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
                 self._check_inputs(current_time)
             self.step(current_time, step_size)
-            self.publish()
+            values = self._read_outputs(self.core)
+            if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
+                self._check_outputs(values, current_time + step_size)
+            self._published[:] = values
             return True
-        except SlaveFailure as failure:
-            message = str(failure)
-            if message.startswith(DIVERGED):
-                message += f" at t = {current_time:.6g} s"
-            self.log(message, Fmi2Status.error)
+        except StepRefused as failure:
+            self.log(str(failure), Fmi2Status.error)
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
-            what = DIVERGED if _is_diverging(error) else "doStep failed: "
-            self.log(f"{what}{type(error).__name__}: {error} at t = {current_time:.6g} s", Fmi2Status.error)
+            self.log(f"doStep at t = {current_time:.6g} s failed: {type(error).__name__}: {error}",
+                     Fmi2Status.error)
         return False
 
     def _check_inputs(self, current_time: float) -> None:
@@ -334,15 +354,26 @@ class DeclaredSlave(Fmi2Slave):
             if not math.isfinite(value):
                 raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
 
+    def divergence(self) -> str:
+        """What it means when an output stops being finite; subclasses name the part that diverged."""
+        return "the model diverged"
+
+    def _check_outputs(self, values: tuple[float, ...], time: float) -> None:
+        """A :class:`SlaveFailure` naming the first of the core's output ``values`` that is not finite."""
+        for name, value in zip(self.OUTPUTS, values, strict=True):
+            if not math.isfinite(value):
+                raise SlaveFailure(f"output {name} = {value!r} at t = {time:.6g} s: {self.divergence()}")
+
     def _get_fmu_state(self) -> dict[str, Any]:
         state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                                 "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
                                  "initialized": self.initialized, "failure": self.failure}
         if self.initialized and self.failure is None:
             state["core"] = self.core.snapshot()
         return state
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        for name, value in state["variables"].items():
+        for name, value in (state["variables"] | state.get("attributes", {})).items():
             setattr(self, name, value)
         self.initialized, self.failure = state["initialized"], state["failure"]
         if "core" in state:

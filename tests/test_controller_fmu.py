@@ -4,15 +4,26 @@ TrasPlant.fmu in the same process."""
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
 
-from cosim.fmu_instance import FMI2_DISCARD, FMI2_OK, FMI2_WARNING, FmuInstance
-from fmu_controller.controller import ControllerConfig, ControllerCore
+from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FMI2_WARNING, FmuInstance
+from fmu_controller.controller import (
+    MAX_COVARIANCE,
+    MAX_SAMPLES_PER_STEP,
+    MAX_THRUST_MAP_POINTS,
+    MIN_SAMPLE_TIME,
+    ControllerConfig,
+    ControllerCore,
+    check_sample_count,
+)
 from fmu_plant.plant import PlantConfig, PlantCore
+from fmu_plant.refusal import StepRefused
 
 OUTPUTS = list(ControllerCore.OUTPUTS)
 TS = 1e-3
@@ -55,7 +66,7 @@ def test_validates_clean(controller_fmu: Path) -> None:
 
 def test_model_description_declares_what_the_issue_asks(controller: FmuInstance) -> None:
     md = controller.model_description
-    assert not md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     for v in md.modelVariables:
         assert v.variability is not None and v.description, v.name
@@ -99,14 +110,32 @@ def test_a_multi_sample_step_equals_single_samples_with_held_measurements(contro
         multi.close()
 
 
-@pytest.mark.parametrize("step", [1.5e-3, 0.5e-3, 2.0000001e-3])
-def test_a_step_that_is_not_a_multiple_of_t_s_is_discarded_naming_t_s(controller: FmuInstance,
-                                                                       step: float) -> None:
-    start(controller)
-    assert controller.do_step(0.0, step) == FMI2_DISCARD
-    assert controller.last_problem() == (f"communicationStepSize = {step!r} s is not an integer multiple of the "
-                                         "sample time T_s = 0.001 s")
-    assert controller.do_step(0.0, 2e-3 * (1 + 1e-12)) == FMI2_OK  # rounding of an integer multiple is fine
+UNEVEN_STEPS = (1.5e-3, 0.5e-3, 3e-3, 0.2e-3, 4.8e-3)
+"""Communication steps (s) that tile every 10 ms: with 2, 0, 3, 1 and 4 grid samples inside them."""
+
+
+def test_any_step_size_runs_the_grid_samples_inside_it(controller_fmu: Path) -> None:
+    """After each uneven step the outputs are those of the last grid sample inside it (held when there is
+    none), bit-identical to stepping at every sample with the same measurements."""
+    single, uneven = FmuInstance(controller_fmu, "single"), FmuInstance(controller_fmu, "uneven")
+    try:
+        for instance in (single, uneven):
+            start(instance, {"t_on": 0.2}, *measurements(0))
+        one_by_one = trajectory(single, 0, 600)
+        port = uneven.real_port(OUTPUTS)
+        t, compared = 0.0, 0
+        for block in range(60):
+            uneven.set(dict(zip(("phi_m", "psi_m"), measurements(10 * block), strict=True)))
+            for h in UNEVEN_STEPS:
+                assert uneven.do_step(t, h) == FMI2_OK
+                t += h  # the clock added up, as the Compliance Checker and ECOS do
+                port.read()
+                assert tuple(port.values) == one_by_one[math.ceil(t / TS - 1e-6) - 1]
+                compared += 1
+        assert compared == 300 and len({row[0] for row in one_by_one}) > 30  # the PWM really moves
+    finally:
+        single.close()
+        uneven.close()
 
 
 @pytest.mark.parametrize("name", ["phi_m", "psi_m"])
@@ -120,18 +149,53 @@ def test_a_nan_measurement_is_discarded_naming_the_variable(controller: FmuInsta
 @pytest.mark.parametrize(("name", "value"), [
     ("eta_phi", -1.0), ("epsilon_psi", 0.0), ("T_s", 0.0), ("r_psi", -1e-6), ("q_z_phi", float("inf")),
     ("psi_move2_target", 1.2), ("phi_move3_start", 30.0), ("l_t", -0.2), ("thrust_map_points", 1),
+    ("T_s", 1e-300), ("thrust_map_points", 2147483647), ("p0_dphi", 1e300), ("q_phi", 1e300),
+    ("c_phi", 1e300), ("c_psi", 1e300), ("k_phi", 1e300), ("k_psi", 1e300), ("g", 1e300),
 ])
 def test_a_bad_parameter_is_reported_at_exit_initialization(controller: FmuInstance, name: str,
                                                             value: float) -> None:
     controller.initialize(0.0, None, {name: value})
-    assert controller.fmu.fmi2ExitInitializationMode(controller.component) == FMI2_OK  # pythonfmu: no Error
+    assert controller.fmu.dll.fmi2ExitInitializationMode(controller.component) == FMI2_ERROR
     assert f"{name} = {value!r}" in controller.last_problem()
-    assert controller.do_step(0.0, TS) == FMI2_DISCARD
-    assert f"{name} = {value!r}" in controller.last_problem()
+    assert controller.do_step(0.0, TS) == FMI2_ERROR
+    assert controller.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
-def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance) -> None:
-    start(controller, {"t_on": 0.3}, *measurements(0))
+def test_the_declared_limits_are_the_enforced_ones(controller: FmuInstance) -> None:
+    declared = {v.name: (v.min, v.max) for v in controller.model_description.modelVariables}
+    assert declared["T_s"] == (repr(MIN_SAMPLE_TIME), None) and declared["thrust_map_points"] == ("2", "10001")
+    assert declared["q_dpsi"] == ("0.0", repr(MAX_COVARIANCE))
+    start(controller, {"thrust_map_points": MAX_THRUST_MAP_POINTS, "p0_phi": MAX_COVARIANCE, "T_s": 1.0})
+    assert controller.do_step(0.0, 3.0) == FMI2_OK  # the limits themselves are allowed
+    check_sample_count(TS * MAX_SAMPLES_PER_STEP, TS)
+    with pytest.raises(StepRefused, match="MAX_SAMPLES_PER_STEP = 100000"):
+        check_sample_count(TS * (MAX_SAMPLES_PER_STEP + 1), TS)
+
+
+def test_a_step_holding_too_many_samples_is_refused_at_once_naming_the_limit(controller: FmuInstance) -> None:
+    start(controller)
+    assert controller.do_step(0.0, 1e300) == FMI2_DISCARD  # it filled the memory with sample times
+    assert controller.last_problem() == ("communicationStepSize = 1e+300 s holds 1e+303 samples of T_s = 0.001 s: "
+                                         "more than MAX_SAMPLES_PER_STEP = 100000 per step")
+
+
+def test_a_diverging_estimate_is_discarded_naming_it_without_numpy_warnings(controller: FmuInstance) -> None:
+    start(controller)
+    controller.set({"phi_m": 1e200})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        statuses = [controller.do_step(k * TS, TS) for k in range(3)]
+    assert statuses == [FMI2_OK, FMI2_OK, FMI2_DISCARD]
+    assert [str(w.message) for w in caught] == []  # overflow in the EKF's matrix products printed warnings
+    assert re.fullmatch(r"output \w+_hat = (nan|-?inf) at t = 0.003 s: the EKF estimate diverged, with the encoder "
+                        r"inputs phi_m = 1e\+200 rad and psi_m = -0.491086 rad held over the step",
+                        controller.last_problem()), controller.last_problem()
+
+
+@pytest.mark.parametrize("design", [{}, {"rotor_model": 1, "use_tachometers": False}],
+                         ids=["static-thrust", "speed-loops-on-the-rotor-model"])
+def test_state_restore_and_serialization_continue_bit_identically(controller: FmuInstance, design: dict) -> None:
+    start(controller, {"t_on": 0.3} | design, *measurements(0))
     trajectory(controller, 0, 1000)
     first, again, from_bytes = continuations_from_saved_state(controller, lambda: trajectory(controller, 1000, 2000))
     assert first == again == from_bytes

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import MainJob
 
-from cosim.cli import main
+from cosim.cli import MAIN_SCENARIOS, main
 from cosim.config_errors import ConfigError
-from cosim.master import CosimError, run_scenario
+from cosim.master import CosimError, Cosimulation, run_scenario
 from cosim.metrics import claim_results, meets_claims, tracking_metrics
 from cosim.monolithic import run_monolithic
 from cosim.results_io import read_run
@@ -53,21 +54,63 @@ def test_jacobi_delays_the_pwm_by_exactly_one_sample(fmus: Path) -> None:
     assert 1e-7 < gap < 2e-3  # visible, and bounded: 1 ms of extra loop delay
 
 
-@pytest.mark.parametrize("name", ["paper", "robust"])
-def test_scenarios_meet_the_papers_claims(fmus: Path, tmp_path: Path, name: str) -> None:
-    assert main(["run", name, "--out", str(tmp_path), "--fmu-dir", str(fmus), "-q"]) == 0
-    assert main(["report", str(tmp_path)]) == 0
-    run = read_run(tmp_path)
+@pytest.mark.parametrize("name", MAIN_SCENARIOS)
+def test_scenarios_meet_the_papers_claims(main_job: MainJob, name: str) -> None:
+    folder = main_job.results / name
+    run = read_run(folder)
     metrics = tracking_metrics(run.columns, run.data, run.t_on)
     for claim, value, holds in claim_results(metrics):
         assert holds, f"{claim.text}: {value}"
     assert meets_claims(metrics)
     assert metrics["steady_seconds"] > 5.0 and metrics["transient_max_phi"] > 0.0
-    report = (tmp_path / "report.md").read_text()
-    assert "the paper's claims are all met" in report
+    report = (folder / "report.md").read_text()
+    assert "**Verdict: the paper's claims are all met.**" in report
     for figure in ("fig06_azimuth_tracking", "fig07_pitch_tracking", "fig08_tracking_errors",
                    "fig09_control_inputs", "fig10_angular_velocities", "fig11_disturbance_torques"):
-        assert (tmp_path / f"{figure}.png").stat().st_size > 10_000
+        assert (folder / f"{figure}.png").stat().st_size > 10_000
+
+
+def test_a_run_without_steady_state_says_which_claims_do_not_apply(fmus: Path, tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    scenario = tmp_path / "short.toml"  # the paper's start: the pitch moves at 6-10 s, the azimuth at 12-17 s
+    scenario.write_text("stop_time = 9.0\n[start_values.plant]\nencoder_counts = 4096\n")
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--out", str(out), "--fmu-dir", str(fmus), "--no-report", "-q"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == f"report and figures: tras-cosim report {out}"
+    assert not (out / "report.md").exists()
+    run = read_run(out)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    holds = {claim.metric: h for claim, _, h in claim_results(metrics)}
+    assert holds == {"steady_max_phi": None, "steady_max_psi": None, "transient_max_phi": True,
+                     "transient_max_psi": True}
+    assert math.isnan(metrics["steady_max_phi"]) and metrics["samples_steady"] == 0 and meets_claims(metrics)
+    assert main(["report", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    assert ("**Verdict: the 2 claims of the paper that apply are all met; the steady-state claims do not apply "
+            "(no window where both references were constant for 3 s).**") in report
+    assert report.count("| n/a | not applicable: no window where both references were constant for 3 s |") == 2
+    assert "NOT" not in report and "nan" not in report
+
+
+def test_a_run_before_t_on_has_no_claim_that_applies(fmus: Path, tmp_path: Path) -> None:
+    run_scenario(replace(load_scenario("paper"), stop_time=1.0), tmp_path, fmu_dir=fmus)
+    run = read_run(tmp_path)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    assert [holds for _, _, holds in claim_results(metrics)] == [None] * 4 and not meets_claims(metrics)
+    assert main(["report", str(tmp_path)]) == 0
+    assert "**Verdict: no claim of the paper applies (steady-state: no window where both references were " \
+           "constant for 3 s; transient: no sample after the controller's activation time t_on).**" in \
+           (tmp_path / "report.md").read_text()
+
+
+def test_the_figure_notes_explain_the_sawtooth_and_the_lumped_estimate(main_job: MainJob) -> None:
+    paper, robust = ((main_job.results / name / "report.md").read_text() for name in ("paper", "robust"))
+    for report in (paper, robust):
+        assert "*Fig. 8:* One encoder count is 2π/4096 = 1.53 mrad." in report
+        assert "saws within about ± half a count (±0.77 mrad, the shaded band) is the sensor's resolution" in report
+    assert "This plant differs from the model in m_m, m_t, m_cw, J_x, J_z, c_phi, c_psi, thrust_scale_main, " \
+           "thrust_scale_tail, so the gap between the estimate and the injected torque is that model error" in robust
+    assert "This plant differs" not in paper and "*Fig. 11:* z_phi_hat and z_psi_hat are the EKF's estimates" in paper
 
 
 def test_results_follow_the_cross_check_csv_conventions(fmus: Path, tmp_path: Path) -> None:
@@ -100,7 +143,7 @@ def test_an_fmu_error_stops_the_run_with_one_line_and_keeps_the_results(fmus: Pa
 
 def test_a_bad_parameter_stops_at_initialisation_naming_it(fmus: Path) -> None:
     scenario = load_scenario("paper").with_start_values("plant", {"J_x": -0.001})
-    with pytest.raises(CosimError, match=r"^plant: exitInitializationMode logged an error: .*J_x = -0\.001"):
+    with pytest.raises(CosimError, match=r"^plant: exitInitializationMode returned Error: .*J_x = -0\.001"):
         run_scenario(scenario, fmu_dir=fmus)
 
 
@@ -131,14 +174,89 @@ def test_an_unknown_start_value_is_named(fmus: Path) -> None:
         run_scenario(scenario, fmu_dir=fmus)
 
 
-def test_the_readme_one_liner_builds_validates_runs_and_reports(tmp_path: Path,
-                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TRAS_COSIM_ARTIFACTS", str(tmp_path / "artifacts"))
-    monkeypatch.chdir(tmp_path)
-    assert main(["-q"]) == 0
-    assert {p.name for p in (tmp_path / "artifacts").iterdir()} >= {"TrasPlant.fmu", "TrasController.fmu",
-                                                                     "TrasClosedLoop.ssp"}
-    summary = (tmp_path / "results" / "REPORT.md").read_text()
-    assert summary.count("| yes |") == 2 and "**no**" not in summary
-    for scenario in ("paper", "robust"):
-        assert (tmp_path / "results" / scenario / "results.csv").stat().st_size > 1_000_000
+@pytest.fixture(scope="module")
+def cosim(fmus: Path):
+    """One instantiated system: the checks below stop before any FMU call."""
+    with Cosimulation(fmu_dir=fmus) as instance:
+        yield instance
+
+
+LOOSE = [  # each was converted silently, or ended in a traceback
+    ("plant", "encoder_counts", "4096", "'4096' (a string) is not an Integer in [0, 2147483647]"),
+    ("plant", "encoder_counts", 40.5, "40.5 (a float) is not an Integer in [0, 2147483647]"),
+    ("plant", "encoder_counts", 4294971392, "4294971392 (an integer) is not an Integer in [0, 2147483647]"),
+    ("plant", "noise_seed", 1e300, "1e+300 (a float) is not an Integer in [-2147483648, 2147483647]"),
+    ("plant", "encoder_counts", math.nan, "nan (a float) is not an Integer in [0, 2147483647]"),
+    ("plant", "m_m", True, "True (a boolean) is not a Real in [0.0, inf] kg"),
+    ("plant", "m_m", "0.3", "'0.3' (a string) is not a Real in [0.0, inf] kg"),
+    ("controller", "use_reference_inputs", "false", "'false' (a string) is not a Boolean (true or false)"),
+    ("controller", "use_reference_inputs", 0, "0 (an integer) is not a Boolean (true or false)"),
+]
+
+
+@pytest.mark.parametrize(("component", "name", "value", "reason"), LOOSE, ids=[f"{c[1]}={c[2]!r}" for c in LOOSE])
+def test_a_start_value_of_another_type_is_a_one_line_error(cosim: Cosimulation, component: str, name: str,
+                                                            value: object, reason: str) -> None:
+    scenario = load_scenario("paper").with_start_values(component, {name: value})
+    with pytest.raises(ConfigError) as error:
+        cosim.initialize(scenario)
+    assert str(error.value) == f"scenario paper: key 'start_values.{component}.{name}': {reason}"
+
+
+def test_whole_numbers_stay_valid_start_values(cosim: Cosimulation) -> None:
+    scenario = replace(load_scenario("paper"), stop_time=0.01).with_start_values(
+        "plant", {"encoder_counts": 2048.0, "m_m": 1, "noise_seed": -5}).with_start_values(
+        "controller", {"use_reference_inputs": False, "thrust_map_points": 41})
+    cosim.run(scenario)
+    assert cosim.by_name["plant"].instance.get(["encoder_counts", "m_m", "noise_seed"]) == [2048, 1.0, -5]
+    cosim.reset()
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"start_values": {"plant": {"psi0": 0.1}}}, "key 'start_values.plant.psi0': plant has no parameter or input "
+                                                 "of that name; did you mean 'psi_0' or 'dpsi_0' or 'phi_0'?"),
+    ({"start_values": {"plnat": {"psi_0": 0.1}}}, "key 'start_values.plnat': no such component (the system has "
+                                                  "controller, plant)"),
+    ({"signals": [{"to": "nosuch.tau", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': no such component (the system has controller, plant)"),
+    ({"signals": [{"to": "plant.nonexistent", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'nonexistent'"),
+    ({"signals": [{"to": "plant.tau_dist_ph", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'tau_dist_ph'; did you mean 'tau_dist_phi' or 'tau_dist_psi'?"),
+    ({"signals": [{"to": "plant.m_m", "times": [0.0], "values": [1.0]}]},
+     "key 'signals[0].to': plant has no input 'm_m'"),
+])
+def test_an_unknown_target_is_a_one_line_error_with_the_closest_names(cosim: Cosimulation, change: dict,
+                                                                      message: str) -> None:
+    scenario = parse_scenario({"stop_time": 1.0} | change, "x.toml", "x")  # signals were silently ignored
+    with pytest.raises(ConfigError) as error:
+        cosim.initialize(scenario)
+    assert str(error.value) == f"scenario x: {message}"
+
+
+@pytest.mark.parametrize("name", ["/abs/dir", "../../../x", "a/b", ".hidden", "-rf", "", "x" * 101, 42])
+def test_a_scenario_name_is_a_safe_folder_name(tmp_path: Path, name: object) -> None:
+    with pytest.raises(ConfigError, match=r"^x.toml: key 'name' must be 1 to 100 letters, digits, '_', '.' or '-'"):
+        parse_scenario({"stop_time": 1.0, "name": name}, "x.toml", "x")
+    with pytest.raises(ConfigError, match=r"key 'name' \(the file's name, as no 'name' is set\) must be"):
+        parse_scenario({"stop_time": 1.0}, "my run.toml", "my run")
+    assert parse_scenario({"stop_time": 1.0, "name": "paper_v2.1-b"}, "x.toml", "x").name == "paper_v2.1-b"
+
+
+def test_a_scenario_file_that_is_not_utf8_is_a_one_line_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes("stop_time = 1.0\ndescription = 'caf\u00e9'\n".encode("latin-1"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "-q"]) == 1
+    assert capsys.readouterr().err == "tras-cosim: error: latin1.toml: not valid UTF-8: byte 0xe9 at offset 34\n"
+
+
+def test_the_readme_one_liner_builds_validates_runs_and_reports(main_job: MainJob) -> None:
+    assert main_job.status == 0, main_job.stdout
+    assert {p.name for p in (main_job.folder / "artifacts").iterdir()} >= {"TrasPlant.fmu", "TrasController.fmu",
+                                                                          "TrasClosedLoop.ssp"}
+    assert main_job.stdout.count("no problems found") == 2
+    summary = (main_job.results / "REPORT.md").read_text()
+    assert summary.count("| yes |") == len(MAIN_SCENARIOS) and "**no**" not in summary
+    for scenario in MAIN_SCENARIOS:
+        assert (main_job.results / scenario / "results.csv").stat().st_size > 1_000_000
+        assert f"[{scenario}]({scenario}/report.md)" in summary
