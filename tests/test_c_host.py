@@ -121,14 +121,23 @@ def test_a_virtual_environments_packages_are_seen(host: Path, unpacked: dict[str
     assert prefixes == {str(venv)} and len(marker.read_text().splitlines()) == 2  # the probe, then the FMU
 
 
-def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path, unpacked: dict[str, Path],
-                                                                      tmp_path: Path) -> None:
+def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
+    """Both FMUs need nothing beyond the standard library: a virtual environment without packages runs them."""
     venv = tmp_path / "bare"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    for model, folder in unpacked.items():
+        done = run_host(host, folder, model, "run", "0.01", "0.001", references(folder)["reals"],
+                        environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
+        assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10\n", ""), model
+
+
+def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path, unpacked: dict[str, Path],
+                                                                      tmp_path: Path) -> None:
+    missing = tmp_path / "nowhere" / "bin" / "python"
     folder = unpacked["TrasController"]
     done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
-                    environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
+                    environment=bare_environment(TRAS_COSIM_PYTHON=str(missing)))
     lines = done.stderr.splitlines()
     assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
-    assert len(lines) == 1 and "numpy is not installed (pip install 'numpy>=1.26')" in lines[0]
+    assert len(lines) == 1 and f"TRAS_COSIM_PYTHON ({missing}): not found" in lines[0]
     assert "Set TRAS_COSIM_PYTHON to such a Python" in lines[0]

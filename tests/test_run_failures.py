@@ -38,12 +38,12 @@ def _cli(*args: str, **kwargs) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kwargs)
 
 
-def _whole_rows(csv: Path, columns: int) -> np.ndarray:
-    """The CSV's rows, after checking that it ends with a whole row."""
+def _whole_rows(csv: Path) -> np.ndarray:
+    """The CSV's rows, after checking that it ends with a whole row of as many numbers as the header has names."""
     text = csv.read_text()
     assert text.endswith("\n")
     rows = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
-    assert rows.shape[1] == columns
+    assert rows.shape[1] == text.split("\n", 1)[0].count(",") + 1
     return rows
 
 
@@ -57,7 +57,7 @@ def test_ctrl_c_exits_130_keeping_whole_rows_and_the_report_says_the_run_is_part
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline and process.poll() is None:  # until the controller has been on a while
         csv = out / "results.csv"
-        if csv.is_file() and csv.stat().st_size > 8000 * 460:
+        if csv.is_file() and csv.stat().st_size > 9000 * 550:
             break
         time.sleep(0.05)
     process.send_signal(signal.SIGINT)
@@ -65,7 +65,7 @@ def test_ctrl_c_exits_130_keeping_whole_rows_and_the_report_says_the_run_is_part
     assert process.returncode == 130, stderr
     assert stderr.count("\n") == 1 and "interrupted (Ctrl-C) at t = " in stderr and "Traceback" not in stderr
     meta = json.loads((out / "run.json").read_text())
-    rows = _whole_rows(out / "results.csv", 23)
+    rows = _whole_rows(out / "results.csv")
     assert meta["status"] == "interrupted" and meta["steps"] == len(rows) - 1
     assert 6.0 < rows[-1, 0] == meta["end_time"] < 600.0
     assert main(["report", str(out)]) == 0
@@ -108,7 +108,7 @@ def test_a_full_disk_keeps_whole_rows_and_the_metadata_that_fits(fmus: Path, tmp
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err
     assert err.startswith(f"tras-cosim: error: {out / 'results.csv'}: cannot write: No space left on device")
-    rows = _whole_rows(out / "results.csv", 23)
+    rows = _whole_rows(out / "results.csv")
     assert (out / "results.csv").stat().st_size <= 1_234_567 and len(rows) > 2000
     assert np.array_equal(rows[:, 0], np.arange(len(rows)) * 1e-3)
     meta = json.loads((out / "run.json").read_text())
@@ -139,7 +139,7 @@ def test_a_divergence_is_one_line_and_run_json_is_written(fmus: Path, tmp_path: 
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "diverged" and 0.0 < meta["end_time"] < 1.0
     assert meta["reason"] == err.removeprefix("tras-cosim: error: ").rstrip()
-    assert "diverged: " in (out / "messages.log").read_text()
+    assert " diverged" in (out / "messages.log").read_text()
     with pytest.raises(RunDiverged) as caught:
         run_scenario(load_scenario(scenario), fmu_dir=fmus)
     assert caught.value.result.steps == meta["steps"] and len(caught.value.result.data) == meta["steps"] + 1
