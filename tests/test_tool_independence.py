@@ -113,3 +113,18 @@ def test_parameter_set_reaches_the_plant(tool: str, runner, plant_fmu, tmp_path)
 def test_ecos_cli_refuses_runs_that_would_crash_it(ssp) -> None:
     with pytest.raises(ToolError, match="SIGFPE"):
         run_ecos_cli(ssp, 0.005)
+
+
+@pytest.mark.parametrize("tool, runner", [("libcosim", run_libcosim), ("ecos", run_ecos)])
+def test_the_rig_scenario_agrees_in_other_tools(tool: str, runner, plant_fmu, controller_fmu, tmp_path) -> None:
+    """paper-rig (the vendor's rotor model, the speed loops on the tachometers) from its own SSP: the rotors spin
+    up from rest at 5 s and carry the pitch up from 6 s, and every tool computes what the master does."""
+    needs(tool)
+    ssp = write_ssp(plant_fmu.parent, tmp_path, scenario=load_scenario("paper-rig"))
+    names = (*RECORDED, "plant.omega_main", "plant.omega_tail")
+    stop = 9.0
+    run, reference = runner(ssp, stop, names), run_master_jacobi(ssp, stop, names)
+    found = max_differences(run, reference, names)
+    assert found["plant.phi"] <= TOLERANCE and found["plant.psi"] <= TOLERANCE, found
+    speed = reference.values["plant.omega_main"]
+    assert speed[0] == pytest.approx(-11.8, abs=0.1) and speed[-1] > 1500.0  # the main rotor spun up
