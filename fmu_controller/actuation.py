@@ -28,6 +28,7 @@ rotor's range.
 from __future__ import annotations
 
 from fmu_plant.actuators import saturate
+from fmu_plant.parameters import RotorConstants
 from fmu_plant.rotor import reaction_forces
 
 from .thrust_map import ControllerThrustMaps, InverseThrustMap
@@ -104,14 +105,14 @@ class RotorSpeedActuation(Actuation):
 
     STATE = ("model_main", "model_tail")
 
-    def __init__(self, maps: ControllerThrustMaps, T_s: float, K_main: float, K_tail: float,
-                 bandwidth_main: float, bandwidth_tail: float, k_react_main: float, k_react_tail: float,
-                 l_t: float, l_m: float, use_tachometers: bool) -> None:
+    def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, bandwidth_main: float,
+                 bandwidth_tail: float, l_t: float, l_m: float, use_tachometers: bool) -> None:
         super().__init__(maps)
-        self.main = SpeedLoop(maps.main, K_main, bandwidth_main)
-        self.tail = SpeedLoop(maps.tail, K_tail, bandwidth_tail)
+        self.main = SpeedLoop(maps.main, nominal.K_main, bandwidth_main)
+        self.tail = SpeedLoop(maps.tail, nominal.K_tail, bandwidth_tail)
         self.T_s = T_s
-        self.k_react_main, self.k_react_tail, self.l_t, self.l_m = k_react_main, k_react_tail, l_t, l_m
+        self.k_react_main, self.k_react_tail = nominal.k_react_main, nominal.k_react_tail
+        self.l_t, self.l_m = l_t, l_m
         self.use_tachometers = use_tachometers
         self.model_main, self.model_tail = self.omega_main_cmd, self.omega_tail_cmd
         """The controller's rotor model's speeds (rpm), used without tachometers."""

@@ -22,7 +22,14 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmu_plant.parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, ReferenceRanges, TrasParameters
+from fmu_plant.parameters import (
+    DEFAULTS,
+    MIN_TIME_STEP,
+    ROTOR_DEFAULTS,
+    ReferenceRanges,
+    RotorConstants,
+    TrasParameters,
+)
 from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.refusal import StepRefused
 from fmu_plant.thrust import VENDOR_TABLES
@@ -81,10 +88,7 @@ class ControllerConfig:
     cos_psi_min: float = 0.25
     thrust_map_points: int = 21
     rotor_model: int = 0
-    K_main: float = ROTOR_DEFAULTS.K_main
-    K_tail: float = ROTOR_DEFAULTS.K_tail
-    k_react_main: float = ROTOR_DEFAULTS.k_react_main
-    k_react_tail: float = ROTOR_DEFAULTS.k_react_tail
+    rotor_constants: RotorConstants = ROTOR_DEFAULTS
     bandwidth_main: float = 10.0
     bandwidth_tail: float = 50.0
     use_tachometers: bool = True
@@ -107,9 +111,8 @@ class ControllerConfig:
     ranges: ReferenceRanges = DEFAULTS.ranges
 
     POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                "cos_psi_min", "K_main", "K_tail", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
+                "cos_psi_min", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
     NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
-    FINITE = ("k_react_main", "k_react_tail")
 
     @property
     def q(self) -> tuple[float, ...]:
@@ -129,13 +132,14 @@ class ControllerConfig:
     @classmethod
     def scalar_names(cls) -> tuple[str, ...]:
         """The fields that are one number each (all but parameters, moves and ranges)."""
-        structured = ("parameters", "phi_moves", "psi_moves", "ranges")
+        structured = ("parameters", "rotor_constants", "phi_moves", "psi_moves", "ranges")
         return tuple(f.name for f in fields(cls) if f.name not in structured)
 
     def problems(self) -> list[str]:
         """Invalid settings, each as 'name = value: reason' with the FMU parameter names."""
         found = self.parameters.problems()
-        for name in self.POSITIVE + self.NON_NEGATIVE + self.FINITE:
+        found += self.rotor_constants.problems()
+        for name in self.POSITIVE + self.NON_NEGATIVE:
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
@@ -209,8 +213,8 @@ class ControllerCore:
         if config.rotor_model == 1:
             p = config.parameters
             self.actuation: StaticThrustActuation | RotorSpeedActuation = RotorSpeedActuation(
-                self.maps, config.T_s, config.K_main, config.K_tail, config.bandwidth_main, config.bandwidth_tail,
-                config.k_react_main, config.k_react_tail, p.l_t, p.l_m, config.use_tachometers)
+                self.maps, config.T_s, config.rotor_constants, config.bandwidth_main, config.bandwidth_tail, p.l_t,
+                p.l_m, config.use_tachometers)
         else:
             self.actuation = StaticThrustActuation(self.maps)
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,

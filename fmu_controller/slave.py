@@ -18,9 +18,9 @@ from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from fmu_plant.fmi_slave import DeclaredSlave, Var, input_var, output, param
-from fmu_plant.parameters import TrasParameters
+from fmu_plant.parameters import RotorConstants, TrasParameters
 from fmu_plant.plant import ROTOR_MODELS
-from fmu_plant.slave import PHYSICAL_PARAMETERS
+from fmu_plant.slave import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
 
 from .controller import (
     MAX_COVARIANCE,
@@ -92,17 +92,9 @@ def _rotor_parameters() -> tuple[Var, ...]:
     found = [param("rotor_model", _C.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
              param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
                    "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
-    for rotor in ("main", "tail"):
-        found += [
-            param(f"K_{rotor}", getattr(_C, f"K_{rotor}"), f"Nominal model: {rotor} rotor speed gain K of "
-                  "dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s", min=0.0),
-            param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
-                  "speed loop, with rotor_model = 1", "1/s", min=0.0),
-        ]
-    found += [param("k_react_main", _C.k_react_main, "Nominal model: main motor reaction torque on the azimuth, "
-                    "k_react_main u_main cos(psi), compensated with rotor_model = 1", "N.m"),
-              param("k_react_tail", _C.k_react_tail, "Nominal model: tail motor reaction torque on the pitch, "
-                    "k_react_tail u_tail, compensated with rotor_model = 1", "N.m")]
+    found += [param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
+                    "speed loop, with rotor_model = 1", "1/s", min=0.0) for rotor in ("main", "tail")]
+    found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
 
 
@@ -179,7 +171,6 @@ class ControllerSlave(DeclaredSlave):
 
     def config(self) -> ControllerConfig:
         """The controller configuration from the present parameter values."""
-        parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
         scalars = {name: float(getattr(self, name)) for name in ControllerConfig.scalar_names()}
         scalars["thrust_map_points"] = int(self.thrust_map_points)
         scalars["rotor_model"] = int(self.rotor_model)
@@ -187,7 +178,8 @@ class ControllerSlave(DeclaredSlave):
         moves = {f"{axis}_moves": tuple(
             Move(*(float(getattr(self, f"{axis}_move{i}_{field}")) for field in FIELDS))
             for i in range(1, MAX_MOVES + 1)) for axis in _AXIS_NAMES}
-        return ControllerConfig(parameters=parameters, **scalars, **moves)
+        return ControllerConfig(parameters=TrasParameters.from_attributes(self),
+                                rotor_constants=RotorConstants.from_attributes(self), **scalars, **moves)
 
     def setup_experiment(self, start_time: float, stop_time: float | None = None,
                          tolerance: float | None = None) -> None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from .parameters import RotorConstants
 from .rotor import RotorDynamics, reaction_forces
 from .thrust import RotorCharacteristics
 
@@ -74,11 +75,11 @@ class ThrustActuators:
 class RotorActuators:
     """The vendor's rotor dynamics; states are the rotor speeds omega_tail, omega_main (rpm)."""
 
-    def __init__(self, rotors: RotorCharacteristics, scale_main: float, scale_tail: float, K_main: float,
-                 K_tail: float, k_react_main: float, k_react_tail: float, l_t: float, l_m: float) -> None:
-        self.main = RotorDynamics(rotors.main, K_main, scale_main)
-        self.tail = RotorDynamics(rotors.tail, K_tail, scale_tail)
-        self.k_react_main, self.k_react_tail = k_react_main, k_react_tail
+    def __init__(self, rotors: RotorCharacteristics, scale_main: float, scale_tail: float,
+                 constants: RotorConstants, l_t: float, l_m: float) -> None:
+        self.main = RotorDynamics(rotors.main, constants.K_main, scale_main)
+        self.tail = RotorDynamics(rotors.tail, constants.K_tail, scale_tail)
+        self.k_react_main, self.k_react_tail = constants.k_react_main, constants.k_react_tail
         self.l_t, self.l_m = l_t, l_m
 
     def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:

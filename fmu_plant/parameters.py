@@ -10,6 +10,9 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 PARAMETERS_FILE = DATA_DIR / "parameters.toml"
@@ -22,8 +25,23 @@ sqrt(k/J)). Faster dynamics cannot be resolved by the shortest step, and far fas
 integrators: the FMUs refuse them at initialisation rather than return NaN."""
 
 
+class FloatFields:
+    """A frozen dataclass of floats whose field names are FMU parameter names."""
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Field names in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def from_attributes(cls: type[T], source: Any) -> T:
+        """An instance from the attributes of ``source`` with the field names (an FMU slave's parameters), each
+        as a float."""
+        return cls(**{name: float(getattr(source, name)) for name in cls.names()})
+
+
 @dataclass(frozen=True)
-class TrasParameters:
+class TrasParameters(FloatFields):
     """Physical parameters of eqs. (8)-(14).
 
     Masses in kg, lengths in m, inertias in kg.m2, dampings in N.m.s/rad, stiffnesses in N.m/rad, g in m/s2.
@@ -42,11 +60,6 @@ class TrasParameters:
     k_phi: float
     k_psi: float
     g: float
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        """Field names in declaration order."""
-        return tuple(f.name for f in dataclasses.fields(cls))
 
     def replace(self, **changes: float) -> TrasParameters:
         """A copy with some fields changed."""
@@ -106,7 +119,7 @@ class ReferenceRanges:
 
 
 @dataclass(frozen=True)
-class RotorConstants:
+class RotorConstants(FloatFields):
     """The vendor's rotor model (``data/rotors.toml``): speed gains K in rpm/s per unit PWM, reaction torques
     k_react in N.m per unit PWM."""
 
@@ -115,12 +128,19 @@ class RotorConstants:
     k_react_main: float
     k_react_tail: float
 
+    def problems(self) -> list[str]:
+        """Impossible values, each as 'name = value: reason': every value finite, the speed gains positive."""
+        found = [f"{name} = {getattr(self, name)!r}: must be finite" for name in self.names()
+                 if not math.isfinite(getattr(self, name))]
+        return found + [f"{name} = {getattr(self, name)!r}: must be positive" for name in ("K_main", "K_tail")
+                        if getattr(self, name) <= 0.0]
+
 
 def load_rotor_constants(path: Path = ROTORS_FILE) -> RotorConstants:
     """Read a rotor file laid out like the packaged ``rotors.toml``."""
     with open(path, "rb") as stream:
         rotors = tomllib.load(stream)["rotors"]
-    return RotorConstants(**{f.name: float(rotors[f.name]) for f in dataclasses.fields(RotorConstants)})
+    return RotorConstants(**{name: float(rotors[name]) for name in RotorConstants.names()})
 
 
 @dataclass(frozen=True)

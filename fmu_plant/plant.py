@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .actuators import RotorActuators, ThrustActuators
-from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, TrasParameters
+from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .refusal import StepRefused
 from .thrust import VENDOR_TABLES, RotorCharacteristics
 from .tras_model import TrasModel
@@ -53,10 +53,7 @@ class PlantConfig:
     tau_main: float = 0.0
     tau_tail: float = 0.0
     rotor_model: int = 0
-    K_main: float = ROTOR_DEFAULTS.K_main
-    K_tail: float = ROTOR_DEFAULTS.K_tail
-    k_react_main: float = ROTOR_DEFAULTS.k_react_main
-    k_react_tail: float = ROTOR_DEFAULTS.k_react_tail
+    rotor_constants: RotorConstants = ROTOR_DEFAULTS
     encoder_counts: int = DEFAULTS.encoder_counts
     noise_std_phi: float = 0.0
     noise_std_psi: float = 0.0
@@ -70,16 +67,15 @@ class PlantConfig:
     def problems(self) -> list[str]:
         """Impossible settings, each as 'name = value: reason'."""
         found = self.parameters.problems()
-        for name in ("thrust_scale_main", "thrust_scale_tail", "tau_main", "tau_tail", "K_main", "K_tail",
-                     "k_react_main", "k_react_tail", "noise_std_phi", "noise_std_psi", "phi_0", "dphi_0", "psi_0",
+        found += self.rotor_constants.problems()
+        for name in ("thrust_scale_main", "thrust_scale_tail", "tau_main", "tau_tail", "noise_std_phi",
+                     "noise_std_psi", "phi_0", "dphi_0", "psi_0",
                      "dpsi_0"):
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
             elif name.startswith(("tau_", "noise_std", "thrust_scale")) and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
-            elif name.startswith("K_") and value <= 0.0:
-                found.append(f"{name} = {value!r}: must be positive")
             elif name.startswith("noise_std") and value > MAX_NOISE_STD:
                 found.append(f"{name} = {value!r}: must not exceed pi rad (MAX_NOISE_STD)")
         if self.rotor_model not in ROTOR_MODELS:
@@ -122,8 +118,7 @@ class PlantCore:
         if config.rotor_model == 1:
             p = config.parameters
             self.actuators: ThrustActuators | RotorActuators = RotorActuators(
-                config.rotors, config.thrust_scale_main, config.thrust_scale_tail, config.K_main, config.K_tail,
-                config.k_react_main, config.k_react_tail, p.l_t, p.l_m)
+                config.rotors, config.thrust_scale_main, config.thrust_scale_tail, config.rotor_constants, p.l_t, p.l_m)
         else:
             self.actuators = ThrustActuators(config.rotors, config.thrust_scale_main, config.thrust_scale_tail,
                                              config.tau_main, config.tau_tail)

@@ -7,7 +7,7 @@ import dataclasses
 from pythonfmu import DefaultExperiment
 
 from .fmi_slave import DeclaredSlave, Var, input_var, output, param
-from .parameters import DEFAULTS, ROTOR_DEFAULTS, TrasParameters
+from .parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
@@ -31,6 +31,19 @@ PHYSICAL_PARAMETERS: tuple[Var, ...] = (
 )
 """The paper's physical parameters; the controller declares the same names as its nominal model."""
 
+_R = ROTOR_DEFAULTS
+ROTOR_PARAMETERS: tuple[Var, ...] = (
+    param("K_main", _R.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
+          min=0.0),
+    param("K_tail", _R.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
+          min=0.0),
+    param("k_react_main", _R.k_react_main, "Main motor reaction torque on the azimuth, k_react_main u_main cos(psi), "
+          "with rotor_model = 1", "N.m"),
+    param("k_react_tail", _R.k_react_tail, "Tail motor reaction torque on the pitch, k_react_tail u_tail, with "
+          "rotor_model = 1", "N.m"),
+)
+"""The vendor's rotor model (fmu_plant/rotor.py); the controller declares the same names as its nominal model."""
+
 _STATE_DEPENDENCIES = ("phi_0", "dphi_0", "psi_0", "dpsi_0")
 
 
@@ -48,14 +61,7 @@ class PlantSlave(DeclaredSlave):
               min=0.0),
         param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
               min=0.0),
-        param("K_main", ROTOR_DEFAULTS.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with "
-              "rotor_model = 1", "rpm/s", min=0.0),
-        param("K_tail", ROTOR_DEFAULTS.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with "
-              "rotor_model = 1", "rpm/s", min=0.0),
-        param("k_react_main", ROTOR_DEFAULTS.k_react_main, "Main motor reaction torque on the azimuth, "
-              "k_react_main u_main cos(psi), with rotor_model = 1", "N.m"),
-        param("k_react_tail", ROTOR_DEFAULTS.k_react_tail, "Tail motor reaction torque on the pitch, "
-              "k_react_tail u_tail, with rotor_model = 1", "N.m"),
+    ) + ROTOR_PARAMETERS + (
         param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
         param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0,
@@ -98,10 +104,12 @@ class PlantSlave(DeclaredSlave):
 
     def config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
-        parameters = TrasParameters(**{name: float(getattr(self, name)) for name in TrasParameters.names()})
         integers = {"encoder_counts", "noise_seed", "rotor_model"}
-        reals = {f.name for f in dataclasses.fields(PlantConfig)} - {"parameters", "rotors"} - integers
-        return PlantConfig(parameters=parameters, **{name: int(getattr(self, name)) for name in integers},
+        structured = {"parameters", "rotors", "rotor_constants"}
+        reals = {f.name for f in dataclasses.fields(PlantConfig)} - structured - integers
+        return PlantConfig(parameters=TrasParameters.from_attributes(self),
+                           rotor_constants=RotorConstants.from_attributes(self),
+                           **{name: int(getattr(self, name)) for name in integers},
                            **{name: float(getattr(self, name)) for name in reals})
 
     def configure(self) -> list[str]:

@@ -12,7 +12,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 from fmu_checks import continuations_from_saved_state
-from scipy.integrate import solve_ivp
+from reference_plant import reference_plant
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
@@ -54,41 +54,6 @@ def test_model_description_declares_what_the_issue_asks(plant: FmuInstance) -> N
     assert int(plant.variable("encoder_counts").start) == 4096
 
 
-def _reference_plant(u_main, u_tail, step, t_end):
-    """The paper's eqs. (8)-(14), written out again, integrated with DOP853 interval by interval."""
-    with open(PARAMETERS_FILE, "rb") as stream:
-        import tomllib
-        p = tomllib.load(stream)["plant"]
-    table = np.genfromtxt(PARAMETERS_FILE.with_name("thrust_characteristics.csv"), delimiter=",",
-                          comments="#", skip_header=4)
-    A = p["m_m"] * p["l_m"] ** 2 + p["m_t"] * p["l_t"] ** 2
-    C = 2 * p["m_cw"] * p["l_cw"] ** 2
-    J_psi = A + C + p["J_x"]
-
-    def rhs(t, x, F_phi, F_psi):
-        phi, dphi, psi, dpsi = x
-        J_phi = A * math.cos(psi) ** 2 + C * math.sin(psi) ** 2 + p["J_z"]
-        tau_phi = F_phi * p["l_t"] * math.cos(psi)
-        tau_psi = F_psi * p["l_m"]
-        ddphi = (tau_phi + (A - C) * dphi * dpsi * math.sin(2 * psi) - p["k_phi"] * phi
-                 - p["c_phi"] * dphi) / J_phi
-        ddpsi = (tau_psi - (A - C) * dphi**2 / 2 * math.sin(2 * psi) - p["c_psi"] * dpsi
-                 - p["g"] * ((p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]) * math.cos(psi)
-                             + 2 * p["m_cw"] * p["l_cw"] * math.sin(psi))) / J_psi
-        return [dphi, ddphi, dpsi, ddpsi]
-
-    x = [0.0, 0.0, math.atan2(-(p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]), 2 * p["m_cw"] * p["l_cw"]), 0.0]
-    out = [x]
-    for k in range(round(t_end / step)):
-        t = k * step
-        F_psi = float(np.interp(min(max(u_main(t), -1), 1), table[:, 0], table[:, 1]))
-        F_phi = float(np.interp(min(max(u_tail(t), -1), 1), table[:, 0], table[:, 2]))
-        sol = solve_ivp(rhs, (t, t + step), x, method="DOP853", rtol=1e-10, atol=1e-12, args=(F_phi, F_psi))
-        x = list(sol.y[:, -1])
-        out.append(x)
-    return np.array(out)
-
-
 def test_open_loop_matches_an_independent_dop853_integration(plant: FmuInstance) -> None:
     def u_main(t):
         return 0.35 + 0.25 * math.sin(2 * math.pi * 0.4 * t)
@@ -97,7 +62,7 @@ def test_open_loop_matches_an_independent_dop853_integration(plant: FmuInstance)
         return 0.3 * math.sin(2 * math.pi * 0.25 * t + 0.5)
 
     step, t_end = 1e-3, 20.0
-    reference = _reference_plant(u_main, u_tail, step, t_end)
+    reference = reference_plant(u_main, u_tail, step, t_end)
     start(plant, {"encoder_counts": 0})
     port = plant.real_port(["phi", "psi"])
     worst = 0.0

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from reference_plant import reference_plant
 
 from cosim.fmu_instance import FMI2_OK, FmuInstance
 from fmu_plant.parameters import DEFAULTS, PARAMETERS_FILE, ROTOR_DEFAULTS, ROTORS_FILE
@@ -119,53 +120,11 @@ def test_rotor_model_zero_reports_the_static_speed_of_the_pwm() -> None:
 @pytest.mark.parametrize("values, words", [
     ({"rotor_model": 1, "tau_main": 0.65}, "tau_main = 0.65: a first-order thrust lag belongs to rotor_model = 0"),
     ({"rotor_model": 2}, "rotor_model = 2: must be one of 0"),
-    ({"rotor_model": 1, "K_tail": 0.0}, "K_tail = 0.0: must be positive"),
-    ({"k_react_main": math.inf}, "k_react_main = inf: must be finite"),
+    ({"rotor_model": 1, "rotor_constants": replace(ROTOR_DEFAULTS, K_tail=0.0)}, "K_tail = 0.0: must be positive"),
+    ({"rotor_constants": replace(ROTOR_DEFAULTS, k_react_main=math.inf)}, "k_react_main = inf: must be finite"),
 ])
 def test_impossible_rotor_settings_are_named(values: dict, words: str) -> None:
     assert any(words in problem for problem in PlantConfig(**values).problems())
-
-
-def _vendor_plant(u_main, u_tail, step: float, t_end: float) -> np.ndarray:
-    """The vendor's model written out again from the data files (eqs. 8-14 plus the rotor speeds), integrated
-    with DOP853 interval by interval; rows [phi, dphi, psi, dpsi, w_main, w_tail]."""
-    import tomllib
-
-    with open(PARAMETERS_FILE, "rb") as stream:
-        p = tomllib.load(stream)["plant"]
-    with open(ROTORS_FILE, "rb") as stream:
-        r = tomllib.load(stream)["rotors"]
-    table = np.genfromtxt(PARAMETERS_FILE.with_name("thrust_characteristics.csv"), delimiter=",", comments="#",
-                          skip_header=4)
-    u_col, F_main, F_tail, w_main_col, w_tail_col = table.T
-    A = p["m_m"] * p["l_m"] ** 2 + p["m_t"] * p["l_t"] ** 2
-    C = 2 * p["m_cw"] * p["l_cw"] ** 2
-    J_psi = A + C + p["J_x"]
-
-    def rhs(t, x, um, ut):
-        phi, dphi, psi, dpsi, wm, wt = x
-        J_phi = A * math.cos(psi) ** 2 + C * math.sin(psi) ** 2 + p["J_z"]
-        thrust_main = np.interp(wm, w_main_col, F_main)  # F(w) = F_ss(u_ss(w))
-        thrust_tail = np.interp(wt, w_tail_col, F_tail)
-        tau_phi = thrust_tail * p["l_t"] * math.cos(psi) + r["k_react_main"] * um * math.cos(psi)
-        tau_psi = thrust_main * p["l_m"] + r["k_react_tail"] * ut
-        ddphi = (tau_phi + (A - C) * dphi * dpsi * math.sin(2 * psi) - p["k_phi"] * phi - p["c_phi"] * dphi) / J_phi
-        ddpsi = (tau_psi - (A - C) * dphi**2 / 2 * math.sin(2 * psi) - p["c_psi"] * dpsi
-                 - p["g"] * ((p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]) * math.cos(psi)
-                             + 2 * p["m_cw"] * p["l_cw"] * math.sin(psi))) / J_psi
-        dwm = r["K_main"] * (um - np.interp(wm, w_main_col, u_col))
-        dwt = r["K_tail"] * (ut - np.interp(wt, w_tail_col, u_col))
-        return [dphi, ddphi, dpsi, ddpsi, dwm, dwt]
-
-    psi0 = math.atan2(-(p["m_m"] * p["l_m"] - p["m_t"] * p["l_t"]), 2 * p["m_cw"] * p["l_cw"])
-    x = [0.0, 0.0, psi0, 0.0, float(np.interp(0.0, u_col, w_main_col)), float(np.interp(0.0, u_col, w_tail_col))]
-    out = [x]
-    for k in range(round(t_end / step)):
-        args = (min(max(u_main(k * step), -1), 1), min(max(u_tail(k * step), -1), 1))
-        x = list(solve_ivp(rhs, (k * step, (k + 1) * step), x, method="DOP853", rtol=1e-10, atol=1e-9,
-                           args=args).y[:, -1])
-        out.append(x)
-    return np.array(out)
 
 
 def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(plant_fmu: Path) -> None:
@@ -176,7 +135,7 @@ def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(p
         return 0.5 * math.sin(2 * math.pi * 0.2 * t + 0.5)
 
     step, t_end = 1e-3, 8.0
-    reference = _vendor_plant(u_main, u_tail, step, t_end)
+    reference = reference_plant(u_main, u_tail, step, t_end, rotor_speeds=True)
     plant = FmuInstance(plant_fmu, "plant")
     try:
         plant.initialize(0.0, None, {"encoder_counts": 0, "rotor_model": 1})
