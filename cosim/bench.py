@@ -72,10 +72,11 @@ def _say(text: str) -> None:
     print(text, flush=True)
 
 
-def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario, Path]], repeat: int) -> list[float]:
+def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario, Path]], repeat: int,
+                progress: bool = True) -> list[float]:
     """Best stepping time (s) of each loop over ``repeat`` rounds, the loops interleaved in every round so
-    that a change in the machine's load hits all of them alike; every step is recorded to CSV. Each round's
-    times are printed as they come."""
+    that a change in the machine's load hits all of them alike; every step is recorded to CSV. With
+    ``progress``, each round's times are printed as they come."""
     best = [float("inf")] * len(loops)
     for round_ in range(repeat):
         measured = []
@@ -84,7 +85,8 @@ def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario,
                 seconds = cosim.run(scenario, out, keep=False).stepping_seconds
             best[i] = min(best[i], seconds)
             measured.append(f"{label} {seconds / scenario.steps * 1e6:.1f} us/step")
-        _say(f"  round {round_ + 1}/{repeat}: " + ", ".join(measured))
+        if progress:
+            _say(f"  round {round_ + 1}/{repeat}: " + ", ".join(measured))
     return best
 
 
@@ -95,17 +97,20 @@ def run_benchmark(args: argparse.Namespace) -> int:
     scenario = load_scenario("paper")
     fmu_dir = artifacts_dir()
     repeat = max(1, args.repeat)
+    progress = not getattr(args, "quiet", False)
     simulated = scenario.stop_time - scenario.start_time
     _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV) "
          f"and the floor, {repeat} interleaved round(s) of each, the best kept")
     with tempfile.TemporaryDirectory(prefix="tras_bench_") as tmp:
         tmp = Path(tmp)
-        _say("  building the floor: two trivial FMUs with the interfaces of ours")
+        if progress:
+            _say("  building the floor: two trivial FMUs with the interfaces of ours")
         floor_system, floor_dir = build_floor(fmu_dir, tmp)
         floor_scenario = replace(scenario, start_values={}, signals=())
         started = time.perf_counter()
         full, floor = _time_loops([("full", None, fmu_dir, scenario, tmp / "full"),
-                                   ("floor", floor_system, floor_dir, floor_scenario, tmp / "floor")], repeat)
+                                   ("floor", floor_system, floor_dir, floor_scenario, tmp / "floor")], repeat,
+                                  progress=progress)
         wall = time.perf_counter() - started
     ratio = full / floor
     verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
