@@ -64,6 +64,8 @@ TARGET_RATIO = 2.0
 """Full loop / floor, at most."""
 TARGET_REAL_TIME_FACTOR = 25.0
 """Simulated seconds per second of stepping, at least (40 us per 1 ms step)."""
+TARGET_RIG_RATIO = 1.2
+"""The rig scenario (the rotors' dynamics in the plant, speed loops in the controller) against the paper's, at most."""
 TARGET_PEER_SPEEDUP = 2.0
 """How many times faster than libcosim and ECOS the master must be."""
 
@@ -94,13 +96,13 @@ def run_benchmark(args: argparse.Namespace) -> int:
     """Print the full loop's ratio to the floor, then microseconds per step and real-time factors."""
     if getattr(args, "tools", False):
         return run_tools_benchmark()
-    scenario = load_scenario("paper")
+    scenario, rig = load_scenario("paper"), load_scenario("paper-rig")
     fmu_dir = artifacts_dir()
     repeat = max(1, args.repeat)
     progress = not getattr(args, "quiet", False)
     simulated = scenario.stop_time - scenario.start_time
-    _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV) "
-         f"and the floor, {repeat} interleaved round(s) of each, the best kept")
+    _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV), "
+         f"the floor and paper-rig, {repeat} interleaved round(s) of each, the best kept")
     with tempfile.TemporaryDirectory(prefix="tras_bench_") as tmp:
         tmp = Path(tmp)
         if progress:
@@ -108,9 +110,10 @@ def run_benchmark(args: argparse.Namespace) -> int:
         floor_system, floor_dir = build_floor(fmu_dir, tmp)
         floor_scenario = replace(scenario, start_values={}, signals=())
         started = time.perf_counter()
-        full, floor = _time_loops([("full", None, fmu_dir, scenario, tmp / "full"),
-                                   ("floor", floor_system, floor_dir, floor_scenario, tmp / "floor")], repeat,
-                                  progress=progress)
+        full, floor, rig_full = _time_loops([("full", None, fmu_dir, scenario, tmp / "full"),
+                                             ("floor", floor_system, floor_dir, floor_scenario, tmp / "floor"),
+                                             ("paper-rig", None, fmu_dir, rig, tmp / "rig")], repeat,
+                                            progress=progress)
         wall = time.perf_counter() - started
     ratio = full / floor
     verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
@@ -118,6 +121,9 @@ def run_benchmark(args: argparse.Namespace) -> int:
     for label, seconds in (("full loop (TrasController + TrasPlant)", full), ("floor (two trivial FMUs)", floor)):
         _say(f"{label}: {seconds / scenario.steps * 1e6:.1f} us per step, real-time factor "
              f"{simulated / seconds:.1f} ({seconds:.2f} s of stepping)")
+    rig_ratio = rig_full / full
+    _say(f"paper-rig / paper ratio: {rig_ratio:.2f} (target <= {TARGET_RIG_RATIO:g}: "
+         f"{'met' if rig_ratio <= TARGET_RIG_RATIO else 'NOT met'}), {rig_full / rig.steps * 1e6:.1f} us per step")
     met = simulated / full >= TARGET_REAL_TIME_FACTOR
     _say(f"real-time factor target >= {TARGET_REAL_TIME_FACTOR:g}: {'met' if met else 'NOT met'}; "
          f"total wall time {wall:.1f} s")

@@ -90,12 +90,22 @@ class RotorActuators:
         """The stage function for one step with these PWMs held, and the states to start it from."""
         u_main, u_tail = saturate(u_main), saturate(u_tail)
         R_phi, R_psi = reaction_forces(u_main, u_tail, self.l_t, self.l_m, self.k_react_main, self.k_react_tail)
-        tail, main = self.tail.held(u_tail), self.main.held(u_main)
+        tail, main = self.tail, self.main
+        K_tail, K_main = tail.K, main.K
+        segments = [tail.segment_at(a_tail), main.segment_at(a_main)]  # the speeds stay on them nearly always
 
         def stage(w_tail: float, w_main: float) -> tuple[float, float, float, float]:
-            rate_tail, F_tail = tail(w_tail)
-            rate_main, F_main = main(w_main)
-            return F_tail + R_phi, F_main + R_psi, rate_tail, rate_main
+            low, high, w0, u0, du_dw, F0, dF_dw = segments[0]
+            if not low <= w_tail < high:
+                low, high, w0, u0, du_dw, F0, dF_dw = segments[0] = tail.segment_at(w_tail)
+            dw = w_tail - w0
+            rate_tail, F_tail = K_tail * (u_tail - (u0 + du_dw * dw)), F0 + dF_dw * dw
+            low, high, w0, u0, du_dw, F0, dF_dw = segments[1]
+            if not low <= w_main < high:
+                low, high, w0, u0, du_dw, F0, dF_dw = segments[1] = main.segment_at(w_main)
+            dw = w_main - w0
+            return (F_tail + R_phi, F0 + dF_dw * dw + R_psi, rate_tail,
+                    K_main * (u_main - (u0 + du_dw * dw)))
         return stage, a_tail, a_main
 
     def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:

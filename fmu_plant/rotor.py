@@ -24,7 +24,7 @@ and eqs. (8)-(14) take them unchanged.
 from __future__ import annotations
 
 import bisect
-from collections.abc import Callable
+import math
 
 from .thrust import RotorTable
 
@@ -67,27 +67,17 @@ class RotorDynamics:
         dw = w - speed[i]
         return self.K * (u - (self._u[i] + self._du_dw[i] * dw)), self._force[i] + self._dF_dw[i] * dw
 
-    def held(self, u: float) -> Callable[[float], tuple[float, float]]:
-        """:meth:`rate_and_thrust` with the PWM ``u`` held, as a function of the speed alone (the plant's RK4
-        stages call it four times per substep: everything it needs is bound locally)."""
-        speed, u_start, du_dw, force, dF_dw, last, K = (self._speed, self._u, self._du_dw, self._force, self._dF_dw,
-                                                       self._last, self.K)
-        low, high = speed[0], speed[-1]
-        rate_low, rate_high, force_low, force_high = K * (u - u_start[0]), K * (u - u_start[-1]), force[0], force[-1]
-        lookup = bisect.bisect_right
-        segment = [0]  # the last stage's table segment: the next stage is nearly always on it too
-
-        def rate_and_thrust(w: float) -> tuple[float, float]:
-            if w <= low:
-                return rate_low, force_low
-            if w >= high:
-                return rate_high, force_high
-            i = segment[0]
-            if not speed[i] <= w < speed[i + 1]:
-                i = segment[0] = min(lookup(speed, w) - 1, last)
-            dw = w - speed[i]
-            return K * (u - (u_start[i] + du_dw[i] * dw)), force[i] + dF_dw[i] * dw
-        return rate_and_thrust
+    def segment_at(self, w: float) -> tuple[float, float, float, float, float, float, float]:
+        """The table segment the speed ``w`` (rpm) lies on, as (low, high, w0, u0, du_dw, F0, dF_dw): for
+        low <= w < high, u_ss(w) = u0 + du_dw (w - w0) and F(w) = F0 + dF_dw (w - w0), exactly the arithmetic
+        of :meth:`rate_and_thrust`. Beyond the table's speeds the segments are constant (slopes 0)."""
+        speed = self._speed
+        if w < speed[0]:
+            return -math.inf, speed[0], speed[0], self._u[0], 0.0, self._force[0], 0.0
+        if w >= speed[-1]:
+            return speed[-1], math.inf, speed[-1], self._u[-1], 0.0, self._force[-1], 0.0
+        i = min(bisect.bisect_right(speed, w) - 1, self._last)
+        return speed[i], speed[i + 1], speed[i], self._u[i], self._du_dw[i], self._force[i], self._dF_dw[i]
 
     def thrust(self, w: float) -> float:
         """F(w): the thrust (N) at speed ``w`` (rpm)."""
