@@ -34,7 +34,7 @@ IN_PROCESS_RUNS = 11
 """The first of them is untimed (it instantiates in either mode)."""
 IN_PROCESS_STOP_TIME = 6.0
 """s: short runs, so the fixed per-run cost of instantiating stands out of the machine's timing noise."""
-TARGET_EFFICIENCY = 0.85
+TARGET_EFFICIENCY = 0.90
 
 
 def _max_rss_mib() -> float:
