@@ -41,7 +41,7 @@ def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
     for name, signal in signals:
         setattr(plant, name, signal.value_at(t0))
     plant.reset_actuators_to_inputs()
-    controller = ControllerCore(controller_config, plant.phi_m, plant.psi_m)
+    controller = ControllerCore(controller_config, plant.phi_m, plant.psi_m, plant.omega_main, plant.omega_tail)
     columns = (["time"] + [f"controller.{n}" for n in ControllerCore.OUTPUTS]
                + [f"plant.{n}" for n in PlantSlave.OUTPUTS])
     data = np.empty((scenario.steps + 1, len(columns)))

@@ -14,7 +14,9 @@ controller gets them from the rotors depends on ``rotor_model``:
       u = u_ss(w) + bandwidth (w_d - w) / K,   so that   dw/dt = K (u - u_ss(w)) = bandwidth (w_d - w),
 
   the exact inverse of the rotor model (feedback linearisation) with its speed w from the tachometer, or from
-  the controller's own copy of the rotor model when there is none (``use_tachometers = false``). The motors'
+  the controller's own copy of the rotor model where there is none: with ``use_tachometers = false``, and for a
+  tachometer input that still reads what it read at initialisation (not connected, or its rotor not turning
+  yet: a connected one moves as soon as its rotor spins up, a loose one never does). The motors'
   reaction torques are compensated: the main rotor's PWM is set first, with the tail's last PWM, then the tail
   rotor's, with the main's new one. The EKF predicts with the thrust F(w) at the rotor speed and the reaction
   torques of the PWMs applied.
@@ -78,13 +80,26 @@ class StaticThrustActuation(Actuation):
 
 
 class SpeedLoop:
-    """The inner speed loop of one rotor, on the controller's own table and nominal rotor gain K (rpm/s)."""
+    """The inner speed loop of one rotor, on the controller's own table and nominal rotor gain K (rpm/s).
 
-    __slots__ = ("inverse", "table", "K", "bandwidth")
+    It keeps the controller's model of the rotor's speed (``model_speed``, rpm) and whether the tachometer is
+    live: its reading has moved from the one at initialisation (``initial_reading``)."""
 
-    def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float) -> None:
+    __slots__ = ("inverse", "table", "K", "bandwidth", "model_speed", "initial_reading", "live")
+    STATE = ("model_speed", "initial_reading", "live")
+
+    def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float, initial_reading: float) -> None:
         self.inverse, self.table = inverse, inverse.table
         self.K, self.bandwidth = K, bandwidth
+        self.model_speed = inverse.speed_at_zero
+        self.initial_reading, self.live = initial_reading, False
+
+    def speed(self, reading: float, use_tachometer: bool) -> float:
+        """The speed (rpm) the loop works with: the tachometer's ``reading`` once it is live, else the model's."""
+        if use_tachometer and (self.live or reading != self.initial_reading):
+            self.live = True
+            return reading
+        return self.model_speed
 
     def command(self, force: float, speed: float) -> tuple[float, float, bool]:
         """(PWM, demanded speed in rpm, demand beyond the rotor's range?) for the thrust ``force`` (N) at the rotor
@@ -95,59 +110,90 @@ class SpeedLoop:
         u = table.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
         return saturate(u), speed_demand, saturated
 
-    def speed_rate(self, u: float, speed: float) -> float:
-        """The rotor model's dw/dt (rpm/s) at PWM ``u`` and speed ``speed`` (rpm)."""
-        return self.K * (u - self.table.pwm_for_speed(speed))
+    def advance_model(self, u: float, T_s: float) -> None:
+        """Step the model's speed over one sample (explicit Euler) with the PWM ``u``, while it is in use."""
+        if not self.live:
+            self.model_speed += T_s * self.K * (u - self.table.pwm_for_speed(self.model_speed))
 
 
 class RotorSpeedActuation(Actuation):
     """``rotor_model = 1``: an inner speed loop per rotor and the reaction torques compensated."""
 
-    STATE = ("model_main", "model_tail")
+    STATE = ("samples_on",)
+    UNCONNECTED_AFTER = 1.0
+    """s after activation: a tachometer still not live then is reported once in the log."""
 
     def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, bandwidth_main: float,
-                 bandwidth_tail: float, l_t: float, l_m: float, use_tachometers: bool) -> None:
+                 bandwidth_tail: float, l_t: float, l_m: float, use_tachometers: bool,
+                 initial_readings: tuple[float, float], warnings: list[str]) -> None:
         super().__init__(maps)
-        self.main = SpeedLoop(maps.main, nominal.K_main, bandwidth_main)
-        self.tail = SpeedLoop(maps.tail, nominal.K_tail, bandwidth_tail)
+        self.main = SpeedLoop(maps.main, nominal.K_main, bandwidth_main, initial_readings[0])
+        self.tail = SpeedLoop(maps.tail, nominal.K_tail, bandwidth_tail, initial_readings[1])
         self.T_s = T_s
         self.k_react_main, self.k_react_tail = nominal.k_react_main, nominal.k_react_tail
         self.l_t, self.l_m = l_t, l_m
         self.use_tachometers = use_tachometers
-        self.model_main, self.model_tail = self.omega_main_cmd, self.omega_tail_cmd
-        """The controller's rotor model's speeds (rpm), used without tachometers."""
-
-    def _speeds(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
-        if self.use_tachometers:
-            return omega_main, omega_tail
-        return self.model_main, self.model_tail
+        self.samples_on = 0.0
+        """Samples since activation, up to the one that looks for tachometers that never went live."""
+        self.warnings = warnings
 
     def command(self, F_phi: float, F_psi: float, omega_main: float, omega_tail: float
                 ) -> tuple[float, float, bool, bool]:
         """Set the PWMs for the demanded forces (N) at the measured speeds (rpm); return the forces applied (N)
         and which axes' demands were beyond the rotors' range."""
-        w_main, w_tail = self._speeds(omega_main, omega_tail)
+        main, tail = self.main, self.tail
+        w_main = main.speed(omega_main, self.use_tachometers)
+        w_tail = tail.speed(omega_tail, self.use_tachometers)
         lever_t, lever_m = self.l_t, self.l_m
         self.F_psi_cmd = F_psi - self.k_react_tail * self.u_tail / lever_m
-        self.u_main, self.omega_main_cmd, saturated_psi = self.main.command(self.F_psi_cmd, w_main)
+        self.u_main, self.omega_main_cmd, saturated_psi = main.command(self.F_psi_cmd, w_main)
         self.F_phi_cmd = F_phi - self.k_react_main * self.u_main / lever_t
-        self.u_tail, self.omega_tail_cmd, saturated_phi = self.tail.command(self.F_phi_cmd, w_tail)
+        self.u_tail, self.omega_tail_cmd, saturated_phi = tail.command(self.F_phi_cmd, w_tail)
+        if self.use_tachometers and self.samples_on >= 0.0:
+            self._look_for_unconnected_tachometers()
         applied_phi, applied_psi = self._applied(w_main, w_tail)
         return applied_phi, applied_psi, saturated_phi, saturated_psi
+
+    def _look_for_unconnected_tachometers(self) -> None:
+        self.samples_on += 1.0
+        if self.samples_on * self.T_s < self.UNCONNECTED_AFTER:
+            return
+        self.samples_on = -1.0  # looked: never again
+        for name, loop in (("omega_main", self.main), ("omega_tail", self.tail)):
+            if not loop.live:
+                self.warnings.append(
+                    f"tachometer input {name} still reads {loop.initial_reading:g} rpm, its value at "
+                    f"initialisation, {self.UNCONNECTED_AFTER:g} s after activation: its speed loop runs on the "
+                    "controller's rotor model (connect the tachometer, or set use_tachometers = false)")
 
     def idle(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
         """Zero PWM (before activation); return the forces applied (N)."""
         self.u_main = self.u_tail = 0.0
-        return self._applied(*self._speeds(omega_main, omega_tail))
+        return self._applied(self.main.speed(omega_main, self.use_tachometers),
+                             self.tail.speed(omega_tail, self.use_tachometers))
 
     def _applied(self, w_main: float, w_tail: float) -> tuple[float, float]:
         """The forces (N) over the next sample at the speeds (rpm), and the model's speeds stepped on."""
         R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
                                        self.k_react_tail)
         applied = (self.tail.table.force_at_speed(w_tail) + R_phi, self.main.table.force_at_speed(w_main) + R_psi)
-        if not self.use_tachometers:
-            T_s = self.T_s
-            self.model_main += T_s * self.main.speed_rate(self.u_main, w_main)
-            self.model_tail += T_s * self.tail.speed_rate(self.u_tail, w_tail)
+        self.main.advance_model(self.u_main, self.T_s)
+        self.tail.advance_model(self.u_tail, self.T_s)
         return applied
 
+    def snapshot(self) -> dict[str, float]:
+        """The outputs, the count since activation, and each rotor's model speed and tachometer state."""
+        state = super().snapshot()
+        for rotor in ("main", "tail"):
+            loop = getattr(self, rotor)
+            state |= {f"{rotor}.{name}": getattr(loop, name) for name in SpeedLoop.STATE}
+        return state
+
+    def restore(self, state: dict[str, float]) -> None:
+        """Inverse of :meth:`snapshot`."""
+        super().restore(state)
+        for rotor in ("main", "tail"):
+            loop = getattr(self, rotor)
+            loop.model_speed, loop.initial_reading = (float(state[f"{rotor}.{name}"])
+                                                      for name in ("model_speed", "initial_reading"))
+            loop.live = bool(state[f"{rotor}.live"])

@@ -206,22 +206,26 @@ class ControllerCore:
     OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd", "phi_hat",
                "dphi_hat", "psi_hat", "dpsi_hat", "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
 
-    def __init__(self, config: ControllerConfig, phi_m0: float, psi_m0: float) -> None:
+    def __init__(self, config: ControllerConfig, phi_m0: float, psi_m0: float, omega_main0: float = 0.0,
+                 omega_tail0: float = 0.0) -> None:
         self.config = config
         model = TrasModel(config.parameters)
+        self.warnings: list[str] = []
+        """Messages for the log (the pi/2 guard, a tachometer that never moved), drained by the slave."""
         self.maps = ControllerThrustMaps(VENDOR_TABLES, config.thrust_map_points)
         if config.rotor_model == 1:
             p = config.parameters
             self.actuation: StaticThrustActuation | RotorSpeedActuation = RotorSpeedActuation(
                 self.maps, config.T_s, config.rotor_constants, config.bandwidth_main, config.bandwidth_tail, p.l_t,
-                p.l_m, config.use_tachometers)
+                p.l_m, config.use_tachometers, (omega_main0, omega_tail0), self.warnings)
         else:
             self.actuation = StaticThrustActuation(self.maps)
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
                                         (phi_m0, 0.0, psi_m0, 0.0, 0.0, 0.0))
         self.law = IntegralSlidingMode(
             model, config.T_s, config.alpha_phi1, config.alpha_phi0, config.alpha_psi1, config.alpha_psi0,
-            config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min)
+            config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min,
+            self.warnings)
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False
@@ -269,7 +273,8 @@ class ControllerCore:
 
     def drain_warnings(self) -> list[str]:
         """Messages for the log since the last call (e.g. the one-time pi/2 warning)."""
-        messages, self.law.warnings = self.law.warnings, []
+        messages = list(self.warnings)
+        self.warnings.clear()
         return messages
 
     def snapshot(self) -> dict[str, Any]:
@@ -277,7 +282,7 @@ class ControllerCore:
         return {"ekf": self.ekf.snapshot(), "law": self.law.snapshot(),
                 "reference": self.reference.snapshot(), "actuation": self.actuation.snapshot(),
                 "active": self.active,
-                "warnings": list(self.law.warnings),
+                "warnings": list(self.warnings),
                 "outputs": {name: getattr(self, name) for name in self.OUTPUTS}}
 
     def restore(self, state: dict[str, Any]) -> None:
@@ -287,6 +292,6 @@ class ControllerCore:
         self.reference.restore(state["reference"])
         self.actuation.restore(state["actuation"])
         self.active = bool(state["active"])
-        self.law.warnings = list(state["warnings"])
+        self.warnings[:] = state["warnings"]
         for name, value in state["outputs"].items():
             setattr(self, name, float(value))

@@ -42,7 +42,7 @@ class IntegralSlidingMode:
 
     def __init__(self, model: TrasModel, sample_time: float, alpha_phi1: float, alpha_phi0: float,
                  alpha_psi1: float, alpha_psi0: float, eta_phi: float, eta_psi: float,
-                 epsilon_phi: float, epsilon_psi: float, cos_psi_min: float) -> None:
+                 epsilon_phi: float, epsilon_psi: float, cos_psi_min: float, warnings: list[str] | None = None) -> None:
         self.model = model
         self.sample_time = sample_time
         self.alpha_phi1, self.alpha_phi0 = alpha_phi1, alpha_phi0
@@ -51,7 +51,7 @@ class IntegralSlidingMode:
         self.epsilon_phi, self.epsilon_psi = epsilon_phi, epsilon_psi
         self.cos_psi_min = cos_psi_min
         self.guard_warned = False
-        self.warnings: list[str] = []
+        self.warnings: list[str] = [] if warnings is None else warnings
         self.reset()
 
     def reset(self) -> None:

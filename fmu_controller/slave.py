@@ -190,7 +190,7 @@ class ControllerSlave(DeclaredSlave):
         problems += [f"input {name} = {getattr(self, name)!r} at exitInitializationMode: must be finite"
                      for name in ("phi_m", "psi_m") if not math.isfinite(getattr(self, name))]
         if not problems:
-            self.core = ControllerCore(config, self.phi_m, self.psi_m)
+            self.core = ControllerCore(config, self.phi_m, self.psi_m, self.omega_main, self.omega_tail)
         return problems
 
     def divergence(self) -> str:

@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 from conftest import MainJob
 
+from cosim.master import Cosimulation
 from cosim.metrics import PAPER_CLAIMS, tracking_metrics
 from cosim.monolithic import run_monolithic
 from cosim.results_io import read_run
 from cosim.scenario import Scenario, load_scenario
+from cosim.system import load_system
 
 REFERENCE = Path(__file__).parent / "data" / "reference_trajectories.npz"
 """``paper`` and ``robust`` before the rotor model existed (every 100th step of the 60 s runs)."""
@@ -80,3 +82,22 @@ def test_without_tachometers_the_rig_design_still_meets_the_claims(K_main: float
     for claim in PAPER_CLAIMS:
         bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
         assert metrics[claim.metric] <= bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"
+
+
+def test_with_the_tachometers_not_connected_the_fmus_run_on_the_rotor_model(plant_fmu: Path,
+                                                                            controller_fmu: Path) -> None:
+    """A host that connects only the angles: the controller's tachometer inputs keep their initial value, so
+    its speed loops run on its own rotor model, it says so once in its log, and the claims hold."""
+    system = load_system()
+    angles_only = replace(system, connections=tuple(c for c in system.connections
+                                                    if not c.source.variable.startswith("omega")))
+    scenario = replace(load_scenario("paper-rig"), stop_time=20.0)
+    with Cosimulation(angles_only, plant_fmu.parent) as cosim:
+        run = cosim.run(scenario)
+        logged = [str(m) for node in cosim.nodes for m in node.instance.messages]
+    metrics = tracking_metrics(run.columns, run.data, 5.0)
+    for claim in PAPER_CLAIMS[2:]:  # 20 s: the moves are done at 17 s, so no steady state of 3 s
+        assert metrics[claim.metric] <= 0.5 * claim.bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"
+    for name in ("omega_main", "omega_tail"):
+        assert sum(f"tachometer input {name} still reads 0 rpm" in m for m in logged) == 1, logged
+    assert run.column("plant.omega_main")[run.column("time") > 10.0].mean() > 1500.0  # the main rotor carries it
