@@ -60,6 +60,44 @@ def test_instantiating_again_and_again_does_not_grow_the_process(plant_fmu: Path
     assert all(kib <= MAX_GROWTH_KIB for kib in growth.values()), growth
 
 
+FRESH_FOLDERS = """
+import json, os, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def mapped():
+    with open("/proc/self/maps") as stream:
+        return len({line.split()[-1] for line in stream if "pythonfmu-export" in line})
+
+found = []
+for _ in range(int(sys.argv[1])):
+    for path in sys.argv[2:]:  # a fresh extraction every time, as fmpy.simulate_fmu does
+        md, folder = read_model_description(path), extract(path)
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName="fresh")
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 1e-3)
+        fmu.terminate()
+        fmu.freeInstance()  # fmpy unloads the FMU's library here
+    found.append(mapped())
+print(json.dumps(found), flush=True)
+"""
+
+
+def test_an_fmu_loaded_from_fresh_folders_again_and_again_keeps_at_most_one_copy_mapped(plant_fmu: Path,
+                                                                              controller_fmu: Path) -> None:
+    """The C front unloads pythonfmu's library with itself: each load from a new folder used to leave a copy
+    of pythonfmu-export.so mapped, about 0.35 MiB per instantiation, for the life of the process."""
+    done = subprocess.run([sys.executable, "-c", FRESH_FOLDERS, "12", str(plant_fmu), str(controller_fmu)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    # The first copy loaded in the process stays mapped; every later one is unloaded with its FMU.
+    assert json.loads(done.stdout) == [1] * 12
+
+
 RESTORE_AND_RUN = """
 import json, sys
 from cosim.fmu_instance import FmuInstance

@@ -132,6 +132,7 @@ typedef struct {
 
 static Inner inner;
 static int inner_loaded;
+static void *inner_handle;                 /* pythonfmu's library, unloaded with the front */
 static void (*release_python_state)(void); /* pythonfmu's finalizePythonInterpreter */
 
 /* At exit, pythonfmu's library destroys its static std::shared_ptr<PyState> and then, from its own
@@ -139,9 +140,17 @@ static void (*release_python_state)(void); /* pythonfmu's finalizePythonInterpre
    "free(): corrupted unsorted chunks" abort at exit). Releasing it first, through pythonfmu's own
    finalizePythonInterpreter, leaves both with an empty pointer. Registered after pythonfmu's library is
    loaded, this runs before its static destructors (at exit, or when a host unloads the front). With Python
-   started by the front or the host, the PyState never finalises Python. */
+   started by the front or the host, the PyState never finalises Python. Then pythonfmu's library is unloaded
+   too: a host that unloads the front (fmpy does at fmi2FreeInstance) and loads the FMU again from another
+   folder would otherwise keep every copy mapped. Its instances are all freed by then (the host freed them
+   before unloading), and the Python objects it made hold no pointer into it (its log goes through a queue). */
 static void release_inner_state(void) {
     release_python_state();
+    if (inner_handle != NULL) {
+        dlclose(inner_handle);
+        inner_handle = NULL;
+        inner_loaded = 0;
+    }
 }
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 
@@ -189,13 +198,16 @@ static int load_inner(const char *folder, char *why, size_t size) {
     release_python_state = (void (*)(void))dlsym(handle, "finalizePythonInterpreter");
     if (!complete || release_python_state == NULL) {
         snprintf(why, size, "%s lacks FMI 2.0 functions or finalizePythonInterpreter", path);
+        dlclose(handle);
         return 0;
     }
     if (atexit(release_inner_state) != 0) {
         snprintf(why, size, "cannot register the release of pythonfmu's state at exit");
+        dlclose(handle);
         return 0;
     }
     inner = found;
+    inner_handle = handle;
     inner_loaded = 1;
     return 1;
 }
