@@ -118,8 +118,8 @@ def signal_changes(signal: Signal, start_time: float, step_size: float, steps: i
     def piece(k: int) -> int:
         return bisect.bisect_right(signal.times, start_time + k * step_size + 1e-12)
 
-    first_steps = {bisect.bisect_left(range(steps + 1), piece(0) + i, key=piece)
-                   for i in range(1, len(signal.times))}  # the first step in each later piece
+    first_steps = {bisect.bisect_left(range(steps + 1), p, key=piece)  # the first step in each later piece
+                   for p in range(piece(0) + 1, len(signal.times) + 1)}
     return [(k, signal.value_at(start_time + k * step_size)) for k in sorted({0} | first_steps) if k < steps]
 
 

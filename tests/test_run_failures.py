@@ -229,11 +229,17 @@ def test_each_step_makes_three_fmi_calls_per_component_and_no_numpy_call(fmus: P
     assert numpy_calls == [], numpy_calls[:5]
 
 
-@pytest.mark.parametrize(("start", "step", "steps"), [(0.0, 1e-3, 5000), (4.9, 1e-3, 3000), (-0.3, 0.02, 400)])
-def test_signal_schedule_equals_the_value_at_every_step(start: float, step: float, steps: int) -> None:
-    """The master writes a signal only where it changes: the values must be those of every step."""
+@pytest.mark.parametrize(("start", "step", "steps", "before_start"),
+                         [(0.0, 1e-3, 5000, True), (4.9, 1e-3, 3000, True), (-0.3, 0.02, 400, True),
+                          (0.0, 1e-3, 5000, False), (4.9, 1e-3, 3000, False)])
+def test_signal_schedule_equals_the_value_at_every_step(start: float, step: float, steps: int,
+                                                        before_start: bool) -> None:
+    """The master writes a signal only where it changes: the values must be those of every step, whether
+    the signal's first time is before the start or after it (its first value holds until then)."""
     rng = np.random.default_rng(11)
-    times = np.sort(np.concatenate([[start - 1.0], rng.uniform(start - 0.5, start + steps * step * 1.1, 40),
+    low = start - 0.5 if before_start else start + 0.1 * steps * step
+    times = np.sort(np.concatenate([[start - 1.0] if before_start else [],
+                                    rng.uniform(low, start + steps * step * (1.1 if before_start else 0.9), 40),
                                     start + step * np.array([7, 7, 8, 11.0000000001, 2999.9999999999])]))
     times = tuple(np.unique(times).tolist())
     signal = Signal(Endpoint("plant", "tau_dist_phi"), times, tuple(rng.normal(size=len(times)).tolist()))
