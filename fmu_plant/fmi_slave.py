@@ -367,7 +367,8 @@ class DeclaredSlave(Fmi2Slave):
     def _get_fmu_state(self) -> dict[str, Any]:
         state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
                                  "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
-                                 "initialized": self.initialized, "failure": self.failure}
+                                 "initialized": self.initialized, "in_initialization": self.in_initialization,
+                                 "failure": self.failure}
         if self.initialized and self.failure is None:
             state["core"] = self.core.snapshot()
         return state
@@ -376,6 +377,7 @@ class DeclaredSlave(Fmi2Slave):
         for name, value in (state["variables"] | state.get("attributes", {})).items():
             setattr(self, name, value)
         self.initialized, self.failure = state["initialized"], state["failure"]
+        self.in_initialization = state.get("in_initialization", False)
         if "core" in state:
             if self.configure():
                 self.failure = "restored state has invalid parameters"

@@ -69,7 +69,9 @@ class RotorTable:
 
 
 def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> float:
-    """Piecewise-linear interpolation, held constant beyond the ends."""
+    """Piecewise-linear interpolation, held constant beyond the ends; NaN for NaN (a diverged estimate)."""
+    if x != x:
+        return x
     if x <= xs[0]:
         return ys[0]
     if x >= xs[-1]:

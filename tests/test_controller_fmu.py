@@ -179,6 +179,15 @@ def test_a_step_holding_too_many_samples_is_refused_at_once_naming_the_limit(con
                                          "more than MAX_SAMPLES_PER_STEP = 100000 per step")
 
 
+def test_an_estimate_that_diverges_inside_a_multi_sample_step_is_named_too(controller: FmuInstance) -> None:
+    """Steps of 5 samples: the estimate is NaN before the step ends and reaches the thrust tables."""
+    start(controller, {"t_on": 0.0})
+    controller.set({"phi_m": 1e300})
+    statuses = [controller.do_step(k * 5 * TS, 5 * TS) for k in range(3)]
+    assert FMI2_DISCARD in statuses
+    assert "the EKF estimate diverged" in controller.last_problem(), controller.last_problem()
+
+
 def test_a_diverging_estimate_is_discarded_naming_it_without_numpy_warnings(controller: FmuInstance) -> None:
     start(controller)
     controller.set({"phi_m": 1e200})

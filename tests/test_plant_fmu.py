@@ -104,6 +104,25 @@ def test_state_restore_and_serialization_repeat_bit_identically(plant: FmuInstan
     assert len({row[0] - row[2] for row in first}) > 100  # the noise really is in the saved state
 
 
+def test_a_state_restored_in_initialisation_mode_continues_like_the_original(plant: FmuInstance,
+                                                                            plant_fmu: Path) -> None:
+    """setFMUstate of a stepping state into an instance that is in initialisation mode: the instance is then in
+    the saved state's mode, and its outputs are the state's, not recomputed from start values."""
+    start(plant, {"noise_std_phi": 1e-3, "noise_seed": 5})
+    _trajectory(plant, 0.0, 0.2)
+    fmu = plant.fmu
+    serialized = fmu.serializeFMUstate(fmu.getFMUstate())
+    first = _trajectory(plant, 0.2, 0.4)
+    other = FmuInstance(plant_fmu, "other")
+    try:
+        other.fmu.setupExperiment(startTime=0.0)
+        other.fmu.enterInitializationMode()
+        other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(serialized))
+        assert _trajectory(other, 0.2, 0.4) == first
+    finally:
+        other.close()
+
+
 def test_reset_brings_back_the_initial_behaviour(plant: FmuInstance) -> None:
     start(plant, {"noise_std_phi": 1e-3, "noise_seed": 3})
     first = _trajectory(plant, 0.0, 2.0)
