@@ -32,6 +32,7 @@ from fmu_plant.parameters import (
 )
 from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.refusal import StepRefused
+from fmu_plant.rotor import lag_problems
 from fmu_plant.thrust import VENDOR_TABLES
 from fmu_plant.tras_model import TrasModel
 
@@ -150,6 +151,9 @@ class ControllerConfig:
         if self.rotor_model not in ROTOR_MODELS:
             found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
                          + "; ".join(f"{k} (a design for {v})" for k, v in ROTOR_MODELS.items()))
+        elif self.rotor_model == 1:  # the speed loops' rotor model steps with explicit Euler, once per sample
+            found += lag_problems(VENDOR_TABLES, self.rotor_constants, self.T_s, "T_s", 1.0,
+                                  "controller's rotor model (explicit Euler, one step per sample)")
         if self.cos_psi_min > 1.0:
             found.append(f"cos_psi_min = {self.cos_psi_min!r}: must not exceed 1")
         found += [f"{name} = {getattr(self, name)!r}: must not exceed MAX_COVARIANCE = {MAX_COVARIANCE:g}"

@@ -23,9 +23,12 @@ from typing import Any
 from .actuators import RotorActuators, ThrustActuators
 from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .refusal import StepRefused
+from .rotor import lag_problems
 from .thrust import VENDOR_TABLES, RotorCharacteristics
 from .tras_model import TrasModel
 
+RK4_STEPS_PER_LAG = 2.5
+"""How long an RK4 substep may be against the fastest rotor lag (RK4 is stable up to 2.78 lags)."""
 ROTOR_MODELS = {0: "the paper's static thrust (optionally lagged by tau_main, tau_tail)",
                 1: "the vendor's rotor speed dynamics with reaction torques"}
 """The values of ``rotor_model`` and what each means."""
@@ -85,6 +88,8 @@ class PlantConfig:
             found += [f"{name} = {getattr(self, name)!r}: a first-order thrust lag belongs to rotor_model = 0; "
                       "rotor_model = 1 has the rotors' speed dynamics (K_main, K_tail) instead"
                       for name in ("tau_main", "tau_tail") if getattr(self, name) != 0.0]
+            found += lag_problems(self.rotors, self.rotor_constants, self.max_substep, "max_substep",
+                                  RK4_STEPS_PER_LAG, "plant's RK4")
         if not (math.isfinite(self.max_substep) and self.max_substep >= MIN_SUBSTEP):
             found.append(f"max_substep = {self.max_substep!r}: must be at least {MIN_SUBSTEP!r} s (MIN_SUBSTEP)")
         if self.encoder_counts < 0:

@@ -26,7 +26,8 @@ from __future__ import annotations
 import bisect
 import math
 
-from .thrust import RotorTable
+from .parameters import RotorConstants
+from .thrust import RotorCharacteristics, RotorTable
 
 
 class RotorDynamics:
@@ -88,6 +89,24 @@ class RotorDynamics:
         table = self.table
         i = min(max(bisect.bisect_right(table.u, u) - 1, 0), len(table.u) - 2)
         return (table.speed[i + 1] - table.speed[i]) / (table.u[i + 1] - table.u[i]) / self.K
+
+
+def lag_problems(rotors: RotorCharacteristics, constants: RotorConstants, step: float, step_name: str,
+                 steps_per_lag: float, integrator: str) -> list[str]:
+    """Speed gains too high for a step: the rotor's shortest lag (on the steepest segment of its table) must
+    be at least ``step`` (s) / ``steps_per_lag`` for ``integrator`` to follow it; each problem as
+    'name = value: reason'."""
+    found = []
+    for rotor, name in ((rotors.main, "K_main"), (rotors.tail, "K_tail")):
+        K = getattr(constants, name)
+        if not (math.isfinite(K) and K > 0.0 and math.isfinite(step) and step > 0.0):
+            continue  # reported elsewhere
+        lag = min(RotorDynamics(rotor, K).time_constant(u) for u in rotor.u[:-1])
+        if step > steps_per_lag * lag:
+            found.append(f"{name} = {K!r}: the rotor's shortest lag, {lag:.3g} s, is too short for the "
+                         f"{integrator} at {step_name} = {step!r} s (it needs lags of at least "
+                         f"{step / steps_per_lag:.3g} s)")
+    return found
 
 
 def reaction_forces(u_main: float, u_tail: float, l_t: float, l_m: float, k_react_main: float,

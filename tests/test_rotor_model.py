@@ -11,6 +11,7 @@ import pytest
 from reference_plant import reference_plant
 
 from cosim.fmu_instance import FMI2_OK, FmuInstance
+from fmu_controller.controller import ControllerConfig
 from fmu_plant.parameters import DEFAULTS, PARAMETERS_FILE, ROTOR_DEFAULTS, ROTORS_FILE
 from fmu_plant.plant import PlantConfig, PlantCore
 from fmu_plant.rotor import RotorDynamics
@@ -122,9 +123,22 @@ def test_rotor_model_zero_reports_the_static_speed_of_the_pwm() -> None:
     ({"rotor_model": 2}, "rotor_model = 2: must be one of 0"),
     ({"rotor_model": 1, "rotor_constants": replace(ROTOR_DEFAULTS, K_tail=0.0)}, "K_tail = 0.0: must be positive"),
     ({"rotor_constants": replace(ROTOR_DEFAULTS, k_react_main=math.inf)}, "k_react_main = inf: must be finite"),
+    ({"rotor_model": 1, "rotor_constants": replace(ROTOR_DEFAULTS, K_main=1e12)},
+     "K_main = 1000000000000.0: the rotor's shortest lag, 1.04e-09 s, is too short for the plant's RK4"),
+    ({"rotor_model": 1, "max_substep": 0.5}, "K_tail = 37000.0: the rotor's shortest lag, 0.071 s, is too short"),
 ])
 def test_impossible_rotor_settings_are_named(values: dict, words: str) -> None:
-    assert any(words in problem for problem in PlantConfig(**values).problems())
+    problems = PlantConfig(**values).problems()
+    assert any(words in problem for problem in problems), problems
+
+
+def test_the_controllers_rotor_model_refuses_gains_its_sample_cannot_follow() -> None:
+    fast = replace(ROTOR_DEFAULTS, K_tail=1e9)
+    assert ControllerConfig(rotor_model=0, rotor_constants=fast).problems() == []  # unused by that design
+    problems = ControllerConfig(rotor_model=1, rotor_constants=fast).problems()
+    assert problems == ["K_tail = 1000000000.0: the rotor's shortest lag, 2.63e-06 s, is too short for the "
+                        "controller's rotor model (explicit Euler, one step per sample) at T_s = 0.001 s (it needs "
+                        "lags of at least 0.001 s)"]
 
 
 def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(plant_fmu: Path) -> None:
