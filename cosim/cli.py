@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("--no-report", action="store_true",
                    help="results only: no report.md and figures (write them later with 'tras-cosim report DIR')")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
     p.set_defaults(handler=cmd_run)
 
     p = sub.add_parser("report", help="figures and a Markdown report from results folders")
@@ -225,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")
     p.set_defaults(handler=cmd_bench)
@@ -238,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     engine.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a running Dask scheduler")
     engine.add_argument("--dask-local", type=int, default=None, metavar="N", help="a Dask LocalCluster of N workers")
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
     p.set_defaults(handler=cmd_sweep)
 
     p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")

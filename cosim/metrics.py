@@ -77,6 +77,8 @@ def tracking_metrics(columns: list[str], data: np.ndarray, t_on: float,
     sample counts of both windows, ``samples_steady`` and ``samples_transient``."""
     col = {name: data[:, i] for i, name in enumerate(columns)}
     time = col["time"]
+    if time.size:  # a run that starts after t_on: the controller activates at its first sample
+        t_on = max(t_on, float(time[0]))
     active = time >= t_on - 1e-9
     steady = steady_state_mask(time, [col["controller.phi_ref"], col["controller.psi_ref"]], t_on, settle)
     transient = active & ~steady

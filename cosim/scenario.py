@@ -104,6 +104,8 @@ def parse_scenario(data: dict[str, Any], where: str, default_name: str) -> Scena
             if not isinstance(value, bool | int | float | str):
                 raise ConfigError(f"{where}: key 'start_values.{component}.{name}' must be a scalar")
     signals = []
+    if not isinstance(data.get("signals", []), list):
+        raise ConfigError(f"{where}: key 'signals' must be an array of tables ([[signals]])")
     for i, entry in enumerate(data.get("signals", [])):
         key = f"signals[{i}]"
         if not isinstance(entry, dict) or set(entry) != {"to", "times", "values"}:

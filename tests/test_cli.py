@@ -82,3 +82,10 @@ def test_builds_never_write_into_an_installed_package(elsewhere: Path, monkeypat
 def test_a_checkout_is_told_from_an_installed_package() -> None:
     assert paths.checkout_root() == paths.PROJECT_ROOT and (paths.PROJECT_ROOT / "pyproject.toml").is_file()
     assert not paths.PACKAGED_ARTIFACTS.exists()  # setup.py creates it in the wheel only
+
+
+@pytest.mark.parametrize("arguments", [["-q", "run", "paper"], ["run", "paper", "-q"], ["-q", "bench"],
+                                       ["bench", "-q"], ["-q", "sweep", "rig-200"], ["sweep", "rig-200", "-q"]])
+def test_quiet_counts_before_or_after_the_command(arguments: list[str]) -> None:
+    assert build_parser().parse_args(arguments).quiet
+    assert not build_parser().parse_args([a for a in arguments if a != "-q"]).quiet

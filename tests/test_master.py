@@ -155,6 +155,7 @@ def test_a_bad_parameter_stops_at_initialisation_naming_it(fmus: Path) -> None:
     ("stop_time = 10\n[[signals]]\nto = 'plant.tau_dist_phi'\ntimes = [1.0, 0.5]\nvalues = [0, 1]", "signals[0].times"),
     ("stop_time = 10\n[[signals]]\nto = 'plant'\ntimes = [0.0]\nvalues = [1]", "signals[0].to"),
     ("stop_time = 10.0005", "stop_time"),
+    ("stop_time = 10\nsignals = 5", "signals"),
 ])
 def test_malformed_scenarios_are_one_line_errors_naming_the_key(tmp_path: Path, text: str, key: str,
                                                                   capsys: pytest.CaptureFixture[str]) -> None:
@@ -260,3 +261,17 @@ def test_the_readme_one_liner_builds_validates_runs_and_reports(main_job: MainJo
     for scenario in MAIN_SCENARIOS:
         assert (main_job.results / scenario / "results.csv").stat().st_size > 1_000_000
         assert f"[{scenario}]({scenario}/report.md)" in summary
+
+
+def test_a_run_that_starts_after_t_on_counts_its_pull_in_as_transient() -> None:
+    """The controller activates at its first sample when the run starts after t_on: the first 3 s are the
+    transient of pulling the beam onto its reference, never steady state."""
+    time = np.arange(10.0, 20.0 + 1e-9, 1e-3)
+    error = np.where(time < 11.0, 0.3, 0.001)
+    columns = ["time", "plant.phi", "controller.phi_ref", "plant.psi", "controller.psi_ref", "controller.u_main",
+               "controller.u_tail"]
+    data = np.column_stack([time, error, np.zeros_like(time), np.zeros_like(time), np.zeros_like(time),
+                            np.zeros_like(time), np.zeros_like(time)])
+    metrics = tracking_metrics(columns, data, t_on=5.0)
+    assert metrics["transient_max_phi"] == 0.3 and metrics["steady_max_phi"] == pytest.approx(0.001)
+    assert metrics["samples_steady"] == len(time) - 3000
