@@ -169,13 +169,21 @@ def complete_model_description(xml: bytes, variables: Iterable) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
+GUID_RESOURCE = "resources/fmu_guid.txt"
+"""The GUID again, for the C front's check of fmuGUID: hosts need not extract modelDescription.xml (fmpy's
+simulate_fmu extracts only the binaries and resources), and a GUID derived from the binary cannot be compiled
+into it."""
+
+
 def _content_addressed(files: dict[str, bytes]) -> bytes:
-    """The FMU archive with a GUID derived from its content and fixed, sorted zip entries."""
+    """The FMU archive with a GUID derived from its content (:data:`GUID_RESOURCE` aside) and fixed, sorted
+    zip entries."""
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name] + b"\0")
-    guid = str(uuid.UUID(bytes=digest.digest()[:16], version=5))
+    guid = "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
     files = dict(files)
     files["modelDescription.xml"] = files["modelDescription.xml"].replace(
-        f'guid="{GUID_PLACEHOLDER}"'.encode(), f'guid="{{{guid}}}"'.encode(), 1)
+        f'guid="{GUID_PLACEHOLDER}"'.encode(), f'guid="{guid}"'.encode(), 1)
+    files[GUID_RESOURCE] = guid.encode()
     return reproducible_zip(files, executable=lambda name: name.startswith("binaries/"))

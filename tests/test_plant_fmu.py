@@ -219,3 +219,21 @@ def test_the_packaged_data_matches_shared(shared_dir: Path) -> None:
     with open(shared_dir / "tras" / "thrust_characteristics.csv") as stream:
         rows = [r for r in csv.reader(line for line in stream if not line.startswith("#"))]
     assert len(rows) == 82  # header and 81 points
+
+
+@pytest.mark.parametrize("fmu_name", ["plant_fmu", "controller_fmu"])
+def test_another_fmus_guid_is_refused_at_instantiation(fmu_name: str, request: pytest.FixtureRequest) -> None:
+    """The front compares fmuGUID with the FMU's own modelDescription: its value-reference table is that file's."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    path = str(request.getfixturevalue(fmu_name))
+    md, folder = read_model_description(path), extract(path)
+    logged = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: logged.append(text.decode()))
+    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=folder,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="wrong")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(callbacks=callbacks)
+    assert logged == [f"fmi2Instantiate: fmuGUID {{00000000-0000-0000-0000-000000000000}} is not this FMU's, {md.guid}"]

@@ -172,6 +172,22 @@ static int own_folder(char *folder, size_t size) {
     return 1;
 }
 
+/* The GUID of this FMU, from resources/fmu_guid.txt beside binaries/ (the build writes the modelDescription's
+   GUID there: it is derived from the FMU's content, this binary included, so it cannot be compiled in, and
+   hosts need not extract modelDescription.xml). */
+static int own_guid(const char *folder, char *guid, size_t size) {
+    char path[PATH_MAX + 64];
+    snprintf(path, sizeof path, "%s../../resources/fmu_guid.txt", folder);
+    FILE *file = fopen(path, "rb");
+    if (file == NULL) {
+        return 0;
+    }
+    size_t got = fread(guid, 1, size - 1, file);
+    fclose(file);
+    guid[got] = '\0';
+    return got > 0 && got < size - 1;
+}
+
 static int load_inner(const char *folder, char *why, size_t size) {
     if (inner_loaded) {
         return 1;
@@ -391,12 +407,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         host_log(functions, name, "fmi2Instantiate: " MODEL_IDENTIFIER " is a Co-Simulation FMU only");
         return NULL;
     }
-    char folder[PATH_MAX], probe[PATH_MAX + 64], why[8192], text[8400];
+    char folder[PATH_MAX], probe[PATH_MAX + 64], why[8192], text[8400], guid[128];
+    if (!own_folder(folder, sizeof folder) || !own_guid(folder, guid, sizeof guid)) {
+        host_log(functions, name, "fmi2Instantiate: cannot read the FMU's GUID from resources/fmu_guid.txt");
+        return NULL;
+    }
+    if (strcmp(guid, fmuGUID) != 0) {
+        snprintf(text, sizeof text, "fmi2Instantiate: fmuGUID %.200s is not this FMU's, %s", fmuGUID, guid);
+        host_log(functions, name, text);
+        return NULL;
+    }
     pthread_mutex_lock(&lock);
-    int ready = own_folder(folder, sizeof folder);
-    if (!ready) {
-        snprintf(why, sizeof why, "cannot find the folder of its own binary");
-    } else {
+    int ready = 1;
+    {
         snprintf(probe, sizeof probe, "%s%s", folder, PROBE_SCRIPT);
         ready = python_runtime_ensure(probe, RECORDED_PYTHON, why, sizeof why);
         if (!ready) {

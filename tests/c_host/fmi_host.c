@@ -80,9 +80,29 @@ static size_t parse_references(const char *text, fmi2ValueReference *out) {
     return n;
 }
 
+/* The guid attribute of DIR/modelDescription.xml, as a host reads it (the root element comes first). */
+static void read_guid(const char *dir, char *guid, size_t size) {
+    char path[4200], head[4096];
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    FILE *file = fopen(path, "rb");
+    size_t got = file != NULL ? fread(head, 1, sizeof head - 1, file) : 0;
+    if (file != NULL) {
+        fclose(file);
+    }
+    head[got] = '\0';
+    const char *start = strstr(head, " guid=\"");
+    const char *end = start != NULL ? strchr(start + 7, '"') : NULL;
+    guid[0] = '\0';
+    if (end != NULL && (size_t)(end - start - 7) < size) {
+        memcpy(guid, start + 7, (size_t)(end - start - 7));
+        guid[end - start - 7] = '\0';
+    }
+}
+
 static fmi2Component instantiate(const char *dir, const char *model, const char *name) {
-    char location[4200], guid[] = "{not-checked}";
+    char location[4200], guid[128];
     snprintf(location, sizeof location, "file://%s/resources", dir);
+    read_guid(dir, guid, sizeof guid);
     (void)model;
     return fmi.Instantiate(name, fmi2CoSimulation, guid, location, &callbacks, fmi2False, fmi2False);
 }
