@@ -205,6 +205,8 @@ class DeclaredSlave(Fmi2Slave):
         self.core: Any = None
         self.initialized = False
         self.in_initialization = False
+        self.initial_outputs_stale = True
+        """In initialisation mode: whether a value was set since the outputs were last computed."""
         self.failure: str | None = None
         for var in self.VARIABLES:
             setattr(self, var.name, var.start)
@@ -228,6 +230,7 @@ class DeclaredSlave(Fmi2Slave):
         if var.causality == "input":
             def set_input(value: Any) -> None:
                 self.__dict__[var.name] = value
+                self.initial_outputs_stale = True
             return set_input
 
         def set_value(value: Any) -> None:
@@ -236,6 +239,7 @@ class DeclaredSlave(Fmi2Slave):
                          "is ignored", Fmi2Status.warning)
                 return
             setattr(self, var.name, value)
+            self.initial_outputs_stale = True
         return set_value
 
     # --- hooks for subclasses -------------------------------------------------------------------------
@@ -258,11 +262,13 @@ class DeclaredSlave(Fmi2Slave):
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
         self.in_initialization = True
+        self.initial_outputs_stale = True
 
     def get_real(self, vrs: list[int]) -> list[float]:
         """pythonfmu's get_real, with the attribute names of ``vrs`` looked up once (it runs every step)."""
-        if self.in_initialization:
+        if self.in_initialization and self.initial_outputs_stale:
             self._refresh_initial_outputs()
+            self.initial_outputs_stale = False
         key = tuple(vrs)
         getter = self._accessors.getters.get(key) or self._accessors.getter(key)
         if getter is None:
@@ -279,6 +285,7 @@ class DeclaredSlave(Fmi2Slave):
             attributes = self.__dict__
             for name, value in zip(names, values, strict=False):  # same lengths, checked above
                 attributes[name] = value
+            attributes["initial_outputs_stale"] = True
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
@@ -378,6 +385,7 @@ class DeclaredSlave(Fmi2Slave):
             setattr(self, name, value)
         self.initialized, self.failure = state["initialized"], state["failure"]
         self.in_initialization = state.get("in_initialization", False)
+        self.initial_outputs_stale = True
         if "core" in state:
             if self.configure():
                 self.failure = "restored state has invalid parameters"

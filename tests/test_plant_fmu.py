@@ -17,6 +17,7 @@ from reference_plant import reference_plant
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FmuInstance
 from fmu_plant.parameters import PARAMETERS_FILE
 from fmu_plant.plant import MAX_SUBSTEPS, MIN_SUBSTEP, PlantConfig, PlantCore
+from fmu_plant.thrust import VENDOR_TABLES
 
 OUTPUTS = ["phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi", "omega_main", "omega_tail"]
 
@@ -237,3 +238,14 @@ def test_another_fmus_guid_is_refused_at_instantiation(fmu_name: str, request: p
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(callbacks=callbacks)
     assert logged == [f"fmi2Instantiate: fmuGUID {{00000000-0000-0000-0000-000000000000}} is not this FMU's, {md.guid}"]
+
+
+def test_in_initialisation_the_outputs_follow_the_start_values_set(plant: FmuInstance) -> None:
+    """The InitialUnknowns are computed when read after a value was set, and only then."""
+    plant.fmu.setupExperiment(startTime=0.0)
+    plant.fmu.enterInitializationMode()
+    assert plant.get(["psi"]) == [pytest.approx(-0.4910859, abs=1e-7)]
+    plant.set({"psi_0": 0.25})
+    assert plant.get(["psi", "psi"]) == [0.25, 0.25]
+    plant.set({"u_main": 0.6})
+    assert plant.get(["F_psi"])[0] == pytest.approx(VENDOR_TABLES.main.force_at(0.6))
