@@ -17,11 +17,25 @@ LEAK_CYCLES = 300
 MAX_GROWTH_KIB = 20.0
 """Allowed resident memory growth per cycle (KiB); pythonfmu itself leaks about 2 KiB per instantiation."""
 
-RSS_PER_CYCLE = """
+ONE_LIFETIME = """
 import json, os, sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+def lifetime(md, folder, name):
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=name)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    fmu.terminate()
+    fmu.freeInstance()  # fmpy unloads the FMU's library here
+"""
+"""The start of the scripts below: one instantiate-to-free lifetime of an extracted FMU through fmpy."""
+
+RSS_PER_CYCLE = ONE_LIFETIME + """
 def rss():
     with open("/proc/self/statm") as stream:
         return int(stream.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
@@ -29,21 +43,11 @@ def rss():
 found = {}
 for path in sys.argv[2:]:
     md, folder = read_model_description(path), extract(path)
-    def cycle():
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                        instanceName="leak")
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        fmu.doStep(0.0, 1e-3)
-        fmu.terminate()
-        fmu.freeInstance()
     for _ in range(30):
-        cycle()
+        lifetime(md, folder, "leak")
     before = rss()
     for _ in range(int(sys.argv[1])):
-        cycle()
+        lifetime(md, folder, "leak")
     found[os.path.basename(path)] = (rss() - before) / 1024 / int(sys.argv[1])
 print(json.dumps(found), flush=True)
 os._exit(0)  # pythonfmu's interpreter finalisation may crash at exit (see the toolchain notes)
@@ -60,11 +64,7 @@ def test_instantiating_again_and_again_does_not_grow_the_process(plant_fmu: Path
     assert all(kib <= MAX_GROWTH_KIB for kib in growth.values()), growth
 
 
-FRESH_FOLDERS = """
-import json, os, sys
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-
+FRESH_FOLDERS = ONE_LIFETIME + """
 def mapped():
     with open("/proc/self/maps") as stream:
         return len({line.split()[-1] for line in stream if "pythonfmu-export" in line})
@@ -72,16 +72,7 @@ def mapped():
 found = []
 for _ in range(int(sys.argv[1])):
     for path in sys.argv[2:]:  # a fresh extraction every time, as fmpy.simulate_fmu does
-        md, folder = read_model_description(path), extract(path)
-        fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                        instanceName="fresh")
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        fmu.doStep(0.0, 1e-3)
-        fmu.terminate()
-        fmu.freeInstance()  # fmpy unloads the FMU's library here
+        lifetime(read_model_description(path), extract(path), "fresh")
     found.append(mapped())
 print(json.dumps(found), flush=True)
 """
