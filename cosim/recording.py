@@ -6,8 +6,9 @@ is copied or formatted per step. When a block is full, :meth:`Recorder.flush` fi
 it into the kept data and writes it to the CSV in one formatting call and one write.
 
 The CSV follows the FMI cross-check layout: ``"time"`` first, quoted names, one row per communication point,
-numbers as ``%.17g`` (every double reads back bit for bit). The file only ever holds whole rows: a write that
-fails (a full disk, say) is cut back to the last whole row and raises :class:`OutputError`, naming the file.
+each number the shortest decimal text that reads back as the same double (:func:`csv_rows`). The file only
+ever holds whole rows: a write that fails (a full disk, say) is cut back to the last whole row and raises
+:class:`OutputError`, naming the file.
 """
 
 from __future__ import annotations
@@ -17,11 +18,29 @@ import os
 from pathlib import Path
 
 import numpy as np
+import orjson
 
 BLOCK_ROWS = 1000
 """Rows per block: what is lost at most if the process is killed, and how often Ctrl-C is looked at."""
-NUMBER_FORMAT = "%.17g"
-"""17 significant digits: the shortest fixed precision that reads back as the same double."""
+NON_FINITE_FORMAT = "%.17g"
+"""For a block holding NaN or an infinity (JSON has no text for them): 17 significant digits, which also read back
+as the same double, and ``nan``, ``inf``, ``-inf``."""
+
+
+def csv_rows(block: np.ndarray) -> bytes:
+    """The CSV lines of a 2-D block of doubles, each number the shortest text that reads back bit for bit.
+
+    orjson's numpy serialiser writes shortest round-trip decimals (``0.001``, ``-8.4e-9``, ``-0.0``) in C, about
+    ten times faster than Python's ``%`` formatting; its nested-list text becomes CSV by two byte replacements.
+    """
+    block = np.ascontiguousarray(block, dtype=np.float64)
+    if block.shape[0] == 0:
+        return b""
+    if not np.isfinite(block).all():
+        row = ",".join([NON_FINITE_FORMAT] * block.shape[1])
+        return ("\n".join([row] * block.shape[0]) % tuple(block.ravel().tolist()) + "\n").encode()
+    text = orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY)  # b"[[a,b],[c,d]]"
+    return text[2:-2].replace(b"],[", b"\n") + b"\n"
 
 
 class OutputError(Exception):
@@ -45,13 +64,12 @@ class CsvFile:
         self.size = 0
         """Bytes on disk: the header and whole rows."""
         self.rows = 0
-        self.write(",".join(f'"{c}"' for c in columns) + "\n")
+        self.write((",".join(f'"{c}"' for c in columns) + "\n").encode())
         self.rows = 0
         """Rows on disk, the header not counted."""
 
-    def write(self, text: str) -> None:
-        """Append ``text`` (whole lines); on failure keep its whole lines that reached the disk, then raise."""
-        data = text.encode()
+    def write(self, data: bytes) -> None:
+        """Append ``data`` (whole lines); on failure keep its whole lines that reached the disk, then raise."""
         done = 0
         try:
             while done < len(data):
@@ -90,10 +108,6 @@ class Recorder:
         self.rows = 0
         """Rows flushed so far."""
         self.csv = CsvFile(csv_path, columns) if csv_path is not None else None
-        self._format = self._row_format(BLOCK_ROWS)
-
-    def _row_format(self, rows: int) -> str:
-        return "\n".join([",".join([NUMBER_FORMAT] * self.width)] * rows) + "\n"
 
     def views(self, column: int, size: int) -> list[ctypes.Array]:
         """For each row of the block, a ctypes array of ``size`` doubles over its columns from ``column`` on."""
@@ -111,9 +125,8 @@ class Recorder:
             self.data[first:first + count] = block
         self.rows += count
         if self.csv is not None:
-            row_format = self._format if count == BLOCK_ROWS else self._row_format(count)
             try:
-                self.csv.write(row_format % tuple(block.ravel().tolist()))
+                self.csv.write(csv_rows(block))
             finally:
                 self.rows = self.csv.rows  # after a failed write: the rows on disk, all of them whole
 
