@@ -22,11 +22,14 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
 references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
 ``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
-core and one slice copy, and reading every output is one list copy.
+core and one slice copy, and reading every output is one list copy. Under the FMU's C front, a step's inputs
+and outputs pass through a buffer the front shares (:class:`SharedValues`), so that a co-simulation step makes one
+Python call, doStep, instead of three.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
@@ -169,6 +172,46 @@ class _Accessors:
             return names
 
 
+SHARE_VR = 0x7FFFFF00
+"""The first of the three value references the C front uses to offer its buffer (no variable has them)."""
+SHARE_ACK = -1.0
+"""What the slave writes into the buffer's "outputs written" slot to take it."""
+
+
+class SharedValues:
+    """The buffer of doubles the FMU's C front shares with the slave (``cosim/fmi_front/fmi_front.c``, section
+    "the shared values"): a header [inputs newer, outputs written], the Real inputs, then the Real outputs, each
+    in value reference order.
+
+    In StepComplete the front writes the inputs a host sets into their slots and flags them newer; :meth:`take_inputs`
+    gives them to the slave at the start of doStep. :meth:`give_outputs` writes the outputs at the end of a doStep
+    that succeeded; the front answers the host's getReal from them until the slave may change.
+    """
+
+    __slots__ = ("header", "inputs", "outputs", "input_names", "output_order")
+
+    def __init__(self, address: int, input_names: tuple[str, ...], output_order: tuple[int, ...]) -> None:
+        n_in, n_out = len(input_names), len(output_order)
+        self.header = (ctypes.c_double * 2).from_address(address)
+        self.inputs = (ctypes.c_double * n_in).from_address(address + 16)
+        self.outputs = (ctypes.c_double * n_out).from_address(address + 16 + 8 * n_in)
+        self.input_names = input_names
+        self.output_order = None if output_order == tuple(range(n_out)) else _tuple_getter(itemgetter, output_order)
+        self.header[1] = SHARE_ACK
+
+    def take_inputs(self, attributes: dict[str, Any]) -> None:
+        """Copy inputs newer than the slave's into its attributes."""
+        header = self.header
+        if header[0]:
+            attributes.update(zip(self.input_names, self.inputs[:], strict=True))  # a slice: one C-level copy
+            header[0] = 0.0
+
+    def give_outputs(self, values: tuple[float, ...]) -> None:
+        """Write the published ``values`` (in ``OUTPUTS`` order) into the output slots, flagged written."""
+        self.outputs[:] = values if self.output_order is None else self.output_order(values)
+        self.header[1] = 1.0
+
+
 def _output_property(index: int, name: str) -> property:
     """An output attribute kept in the slave's ``_published`` list, so that publishing is one slice copy."""
     def get(slave: DeclaredSlave) -> float:
@@ -225,6 +268,7 @@ class DeclaredSlave(Fmi2Slave):
         self._accessors = _Accessors(self.VARIABLES, self.OUTPUTS)
         self._read_inputs = _tuple_getter(itemgetter, self.input_names) if self.input_names else None
         self._read_outputs = _tuple_getter(attrgetter, self.OUTPUTS)
+        self._shared: SharedValues | None = None
 
     def _setter(self, var: Var):
         if var.causality == "input":
@@ -279,13 +323,25 @@ class DeclaredSlave(Fmi2Slave):
         """pythonfmu's set_real; a list of inputs only is set without a setter call each (it runs every step)."""
         key = tuple(vrs)
         names = self._accessors.input_setters.get(key) or self._accessors.input_names(key)
-        if names is None or len(values) != len(names):
+        if names is None and key == (SHARE_VR, SHARE_VR + 1, SHARE_VR + 2):
+            self._take_shared_values(values)
+        elif names is None or len(values) != len(names):
             super().set_real(vrs, values)  # parameters go through their setters; bad references raise there
         else:
             attributes = self.__dict__
             for name, value in zip(names, values, strict=False):  # same lengths, checked above
                 attributes[name] = value
             attributes["initial_outputs_stale"] = True
+
+    def _take_shared_values(self, offer: list[float]) -> None:
+        """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours."""
+        address, n_inputs, n_outputs = (int(value) for value in offer)
+        reals = [(vr, v) for vr, v in enumerate(self.VARIABLES) if v.type_name == "Real"]
+        inputs = tuple(v.name for _, v in reals if v.causality == "input")
+        outputs = [v.name for _, v in reals if v.causality == "output"]
+        if (n_inputs, n_outputs) == (len(inputs), len(outputs)) and sorted(outputs) == sorted(self.OUTPUTS):
+            order = tuple(self.OUTPUTS.index(name) for name in outputs)
+            self._shared = SharedValues(address, inputs, order)
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
@@ -333,6 +389,8 @@ class DeclaredSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
+            if self._shared is not None:
+                self._shared.take_inputs(self.__dict__)
             if self.failure is not None:
                 raise SlaveFailure(self.failure)
             if not self.initialized:
@@ -346,6 +404,8 @@ class DeclaredSlave(Fmi2Slave):
             if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
                 self._check_outputs(values, current_time + step_size)
             self._published[:] = values
+            if self._shared is not None:
+                self._shared.give_outputs(values)
             return True
         except StepRefused as failure:
             self.log(str(failure), Fmi2Status.error)

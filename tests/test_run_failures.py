@@ -11,6 +11,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -195,11 +196,13 @@ FMI_ENTRIES = ("do_step", "get_real", "set_real", "get_integer", "set_integer", 
 SLAVE_BASE = os.path.join("fmu_plant", "fmi_slave.py")
 
 
-def test_each_step_makes_three_fmi_calls_per_component_and_no_numpy_call(fmus: Path) -> None:
-    """A regression in structure (an extra FMI call per step, numpy back in the FMUs) shows up here."""
+def test_each_step_makes_three_fmi_calls_per_component_one_python_call_and_no_numpy_call(fmus: Path) -> None:
+    """A regression in structure shows up here: an extra FMI call per step, a getReal or setReal that enters
+    Python again (the C front answers them from the values it shares with the slave), numpy back in the FMUs."""
     steps = 200
     scenario = replace(load_scenario("robust"), start_time=4.9, stop_time=4.9 + steps * 1e-3)  # t_on inside
     calls: dict[str, int] = {}
+    fmi_calls: dict[str, int] = {}
     numpy_calls: list[str] = []
     inside = [0]  # depth of FMI entry points on the stack: the FMUs' own code runs inside them
 
@@ -216,16 +219,27 @@ def test_each_step_makes_three_fmi_calls_per_component_and_no_numpy_call(fmus: P
                             or event == "c_call" and str(getattr(arg, "__module__", "")).startswith("numpy")):
             numpy_calls.append(str(arg) if event == "c_call" else code.co_name)
 
+    def counted(name: str, function: Callable[..., int]) -> Callable[..., int]:
+        def call(*args: object) -> int:
+            fmi_calls[name] = fmi_calls.get(name, 0) + 1
+            return function(*args)
+        return call
+
     with Cosimulation(fmu_dir=fmus) as cosim:
         cosim.initialize(scenario)
+        for node in cosim.nodes:  # the master's hot loop calls these ctypes functions
+            raw = node.instance.raw
+            for attribute, name in (("set_real", "fmi2SetReal"), ("do_step", "fmi2DoStep"),
+                                    ("get_real", "fmi2GetReal")):
+                setattr(raw, attribute, counted(name, getattr(raw, attribute)))
         recorder = Recorder(cosim.columns, scenario.steps, scenario.start_time, scenario.step_size)
         sys.setprofile(count)
         try:
             cosim._step_all(scenario, recorder, _InterruptFlag(), progress=False)
         finally:
             sys.setprofile(None)
-    assert calls == {f"{fmu}.{call}": steps for fmu in ("TrasController", "TrasPlant")
-                     for call in ("do_step", "get_real", "set_real")}
+    assert fmi_calls == {"fmi2SetReal": 2 * steps, "fmi2DoStep": 2 * steps, "fmi2GetReal": 2 * steps}
+    assert calls == {"TrasController.do_step": steps, "TrasPlant.do_step": steps}
     assert numpy_calls == [], numpy_calls[:5]
 
 

@@ -9,7 +9,9 @@
    - checks every value reference against the FMU's variable table (model.h, generated at build time from
      the FMU's own modelDescription.xml): unknown, or of another type, or not settable in the present state
      (outputs, fixed parameters after initialisation) gives fmi2Error and nothing is forwarded or written;
-   - forwards the valid calls, with no allocation and no Python call of its own on the way.
+   - forwards the valid calls, with no allocation on the way;
+   - answers the co-simulation step's fmi2SetReal of inputs and fmi2GetReal of outputs from a buffer it shares
+     with the Python slave, so that a step enters Python once, in fmi2DoStep (section "the shared values").
 
    Status rules: a call that returns fmi2Error puts the instance in state Error (FMI 2.0: the simulation
    cannot go on; getters, fmi2Reset, fmi2SetFMUstate, fmi2FreeInstance stay allowed). fmi2Fatal puts it in
@@ -240,6 +242,9 @@ typedef struct Instance {
     fmi2CallbackFunctions host;   /* the host's callbacks */
     fmi2CallbackFunctions relay;  /* what pythonfmu gets: inner_logger, with this instance as environment */
     fmi2Component inner;
+    double *shared;               /* the values shared with the Python slave (SHARED_HEADER + inputs + outputs) */
+    int sharing;                  /* the slave took the buffer: its input slots mirror the slave's inputs */
+    int outputs_fresh;            /* the output slots are the slave's outputs (set by a doStep, until a change) */
 } Instance;
 
 static Instance *live;
@@ -370,6 +375,120 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
     return fmi2OK;
 }
 
+/* --- the shared values ---------------------------------------------------------------------------------------- */
+/* pythonfmu makes every fmi2GetReal and fmi2SetReal a Python call of its own (1.5-2.5 us each, timed alone).
+   A co-simulation step is: set the inputs, doStep, get the outputs. With this buffer it enters Python once, in
+   fmi2DoStep; the values are the same doubles either way.
+
+   - Handshake: after fmi2Instantiate, and after fmi2Reset (pythonfmu then makes a new Python slave), the front
+     calls pythonfmu's fmi2SetReal with the reserved references SHARE_VR, SHARE_VR + 1, SHARE_VR + 2 (no variable
+     has them) and the values (buffer address, number of Real inputs, number of Real outputs). The slave
+     (fmu_plant/fmi_slave.py) acknowledges by writing SHARE_ACK into the header; without it the front forwards
+     every call as before.
+   - Layout, in doubles: the header [inputs newer, outputs written], the Real inputs in value reference order,
+     the Real outputs in value reference order.
+   - The input slots always hold the slave's input values, or newer ones. In StepComplete an fmi2SetReal of
+     inputs only writes them there and flags them newer, with no Python call; the slave takes them at the start
+     of its next doStep. Every other call into pythonfmu hands newer inputs over first (one fmi2SetReal). A
+     forwarded fmi2SetReal copies its inputs into the slots, and after a call that gives the slave inputs of its
+     own (instantiation, fmi2Reset, fmi2SetFMUstate) the front reads them back.
+   - The slave writes its outputs into the output slots at the end of each doStep that succeeds, and flags
+     them written. From then until the next call into pythonfmu that may change the slave (a setter, a state
+     change, fmi2SetFMUstate), fmi2GetReal of outputs and inputs is answered from the buffer. */
+#define SHARE_VR 0x7FFFFF00u /* pythonfmu passes references to Python as C ints */
+#define SHARE_ACK (-1.0)
+enum { NEWER_INPUTS, OUTPUTS_WRITTEN, SHARED_HEADER };
+
+static long slot_of[N_VARIABLES]; /* the buffer index of a Real input or output, else -1 */
+static fmi2ValueReference input_refs[N_VARIABLES];
+static size_t n_inputs, n_outputs;
+static pthread_once_t slots_found = PTHREAD_ONCE_INIT;
+
+static void find_slots(void) {
+    size_t next = SHARED_HEADER;
+    for (int pass = INPUT; pass <= OUTPUT; pass++) { /* INPUT, then OUTPUT: the enum's order */
+        for (fmi2ValueReference vr = 0; vr < N_VARIABLES; vr++) {
+            if (pass == INPUT) {
+                slot_of[vr] = -1;
+            }
+            if (VARIABLES[vr].type == REAL && VARIABLES[vr].causality == pass) {
+                slot_of[vr] = (long)next++;
+                if (pass == INPUT) {
+                    input_refs[n_inputs++] = vr;
+                } else {
+                    n_outputs++;
+                }
+            }
+        }
+    }
+}
+
+/* Read the slave's inputs into their slots (it has them anew); on failure stop sharing. */
+static void pull_inputs(Instance *in) {
+    if (!in->sharing) {
+        return;
+    }
+    in->shared[NEWER_INPUTS] = 0.0;
+    if (n_inputs > 0 && inner.GetReal(in->inner, input_refs, n_inputs, in->shared + SHARED_HEADER) != fmi2OK) {
+        in->sharing = 0;
+    }
+}
+
+/* Offer the buffer to the (new) Python slave; the status of pythonfmu's fmi2SetReal (OK when not offered). */
+static fmi2Status share(Instance *in) {
+    in->sharing = 0;
+    in->outputs_fresh = 0;
+    pthread_once(&slots_found, find_slots);
+    if (in->shared == NULL && (in->shared = calloc(SHARED_HEADER + n_inputs + n_outputs, sizeof(double))) == NULL) {
+        return fmi2OK; /* out of memory: every call is forwarded */
+    }
+    uintptr_t address = (uintptr_t)in->shared;
+    if ((uintptr_t)(double)address != address) {
+        return fmi2OK; /* not exact as a double (never on 64-bit Linux, whose addresses have 47 bits) */
+    }
+    const fmi2ValueReference refs[3] = {SHARE_VR, SHARE_VR + 1, SHARE_VR + 2};
+    const fmi2Real values[3] = {(double)address, (double)n_inputs, (double)n_outputs};
+    in->shared[OUTPUTS_WRITTEN] = 0.0;
+    fmi2Status status = inner.SetReal(in->inner, refs, 3, values);
+    if (status == fmi2OK && in->shared[OUTPUTS_WRITTEN] == SHARE_ACK) {
+        in->shared[OUTPUTS_WRITTEN] = 0.0;
+        in->sharing = 1;
+        pull_inputs(in);
+    }
+    return status;
+}
+
+/* Before a call into pythonfmu other than fmi2DoStep: hand newer inputs over; a call that may change the
+   slave (changes != 0) also ends the answers from the output slots. */
+static fmi2Status before_forward(Instance *in, int changes) {
+    if (changes) {
+        in->outputs_fresh = 0;
+    }
+    if (!in->sharing || in->shared[NEWER_INPUTS] == 0.0) {
+        return fmi2OK;
+    }
+    in->shared[NEWER_INPUTS] = 0.0;
+    return settle(in, inner.SetReal(in->inner, input_refs, n_inputs, in->shared + SHARED_HEADER));
+}
+
+/* Whether every reference has a slot (the caller checked that they are Reals). */
+static int all_slotted(const fmi2ValueReference vr[], size_t nvr, long first, long end) {
+    for (size_t i = 0; i < nvr; i++) {
+        if (slot_of[vr[i]] < first || slot_of[vr[i]] >= end) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+#define FORWARD(in, changes)                                                                                  \
+    {                                                                                                         \
+        fmi2Status handed_over = before_forward(in, changes);                                                 \
+        if (handed_over > fmi2Warning) {                                                                      \
+            return handed_over;                                                                               \
+        }                                                                                                     \
+    }
+
 static void forget_categories(Instance *in) {
     for (size_t i = 0; i < in->n_categories; i++) {
         free(in->categories[i]);
@@ -455,6 +574,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(in);
         return NULL;
     }
+    if (share(in) > fmi2Warning) {
+        host_log(functions, name, "fmi2Instantiate: the Python slave refused the front's shared values");
+        inner.FreeInstance(in->inner);
+        free(in->shared);
+        free(in->name);
+        free(in);
+        return NULL;
+    }
     pthread_mutex_lock(&lock);
     in->next = live;
     live = in;
@@ -479,6 +606,7 @@ void fmi2FreeInstance(fmi2Component c) {
     if (in->state != FATAL) {
         inner.FreeInstance(in->inner);
     }
+    free(in->shared); /* after a Fatal, pythonfmu is never called again: the slave cannot touch it */
     forget_categories(in);
     free(in->name);
     free(in);
@@ -511,12 +639,14 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     BEGIN("fmi2SetupExperiment", MASK_SetupExperiment)
+    FORWARD(in, 1)
     return settle(in, inner.SetupExperiment(in->inner, toleranceDefined, tolerance, startTime, stopTimeDefined,
                                             stopTime));
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     BEGIN("fmi2EnterInitializationMode", MASK_EnterInitializationMode)
+    FORWARD(in, 1)
     fmi2Status status = inner.EnterInitializationMode(in->inner);
     if (status <= fmi2Warning) {
         in->state = INITIALIZATION_MODE;
@@ -526,6 +656,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     BEGIN("fmi2ExitInitializationMode", MASK_ExitInitializationMode)
+    FORWARD(in, 1)
     in->logged = fmi2OK;
     fmi2Status status = inner.ExitInitializationMode(in->inner);
     if (status <= fmi2Warning && in->logged >= fmi2Error) {
@@ -539,6 +670,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     BEGIN("fmi2Terminate", MASK_Terminate)
+    FORWARD(in, 1)
     fmi2Status status = inner.Terminate(in->inner);
     if (status <= fmi2Warning) {
         in->state = TERMINATED;
@@ -548,9 +680,11 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN("fmi2Reset", MASK_Reset)
+    in->outputs_fresh = 0;
     fmi2Status status = inner.Reset(in->inner);
     if (status <= fmi2Warning) {
         in->state = INSTANTIATED;
+        status = share(in); /* pythonfmu made a new Python slave */
     }
     return settle(in, status);
 }
@@ -558,8 +692,14 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     BEGIN("fmi2DoStep", MASK_DoStep)
-    return settle(in, inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
-                                   noSetFMUStatePriorToCurrentPoint));
+    in->outputs_fresh = 0;
+    if (in->sharing) {
+        in->shared[OUTPUTS_WRITTEN] = 0.0; /* the slave takes newer inputs itself */
+    }
+    fmi2Status status = settle(in, inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
+                                                noSetFMUStatePriorToCurrentPoint));
+    in->outputs_fresh = in->sharing && status <= fmi2Warning && in->shared[OUTPUTS_WRITTEN] != 0.0;
+    return status;
 }
 
 /* --- FMI 2.0: getters and setters ----------------------------------------------------------------------------- */
@@ -569,7 +709,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         if (check_references(in, "fmi2Get" #Type, TYPE, 0, vr, nvr, value) != fmi2OK) {                      \
             return fmi2Error;                                                                                 \
         }                                                                                                     \
-        return nvr == 0 ? fmi2OK : settle(in, inner.Get##Type(in->inner, vr, nvr, value));                   \
+        if (nvr == 0) {                                                                                       \
+            return fmi2OK;                                                                                    \
+        }                                                                                                     \
+        FORWARD(in, 0)                                                                                        \
+        return settle(in, inner.Get##Type(in->inner, vr, nvr, value));                                        \
     }
 
 #define SETTER(Type, TYPE, CType)                                                                             \
@@ -579,14 +723,61 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         if (check_references(in, "fmi2Set" #Type, TYPE, 1, vr, nvr, value) != fmi2OK) {                       \
             return fmi2Error;                                                                                 \
         }                                                                                                     \
-        return nvr == 0 ? fmi2OK : settle(in, inner.Set##Type(in->inner, vr, nvr, value));                   \
+        if (nvr == 0) {                                                                                       \
+            return fmi2OK;                                                                                    \
+        }                                                                                                     \
+        FORWARD(in, 1)                                                                                        \
+        return settle(in, inner.Set##Type(in->inner, vr, nvr, value));                                        \
     }
 
-GETTER(Real, REAL, fmi2Real)
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    BEGIN("fmi2GetReal", MASK_Get)
+    if (check_references(in, "fmi2GetReal", REAL, 0, vr, nvr, value) != fmi2OK) {
+        return fmi2Error;
+    }
+    if (nvr == 0) {
+        return fmi2OK;
+    }
+    if (in->outputs_fresh && in->state == STEP_COMPLETE &&
+        all_slotted(vr, nvr, SHARED_HEADER, (long)(SHARED_HEADER + n_inputs + n_outputs))) {
+        for (size_t i = 0; i < nvr; i++) {
+            value[i] = in->shared[slot_of[vr[i]]];
+        }
+        return fmi2OK;
+    }
+    FORWARD(in, 0)
+    return settle(in, inner.GetReal(in->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    BEGIN("fmi2SetReal", MASK_Set)
+    if (check_references(in, "fmi2SetReal", REAL, 1, vr, nvr, value) != fmi2OK) {
+        return fmi2Error;
+    }
+    if (nvr == 0) {
+        return fmi2OK;
+    }
+    int inputs_only = in->sharing && all_slotted(vr, nvr, SHARED_HEADER, (long)(SHARED_HEADER + n_inputs));
+    if (inputs_only && in->state == STEP_COMPLETE) { /* the slave's outputs do not change until its doStep */
+        for (size_t i = 0; i < nvr; i++) {
+            in->shared[slot_of[vr[i]]] = value[i];
+        }
+        in->shared[NEWER_INPUTS] = 1.0;
+        return fmi2OK;
+    }
+    FORWARD(in, 1)
+    fmi2Status status = settle(in, inner.SetReal(in->inner, vr, nvr, value));
+    for (size_t i = 0; in->sharing && status <= fmi2Warning && i < nvr; i++) {
+        if (slot_of[vr[i]] >= SHARED_HEADER && slot_of[vr[i]] < (long)(SHARED_HEADER + n_inputs)) {
+            in->shared[slot_of[vr[i]]] = value[i]; /* the input slots mirror the slave's inputs */
+        }
+    }
+    return status;
+}
+
 GETTER(Integer, INTEGER, fmi2Integer)
 GETTER(Boolean, BOOLEAN, fmi2Boolean)
 GETTER(String, STRING, fmi2String)
-SETTER(Real, REAL, fmi2Real)
 SETTER(Integer, INTEGER, fmi2Integer)
 SETTER(Boolean, BOOLEAN, fmi2Boolean)
 SETTER(String, STRING, fmi2String)
@@ -620,6 +811,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     if (saved != NULL && saved_state(in, "fmi2GetFMUstate", saved) == NULL) {
         return fmi2Error;
     }
+    FORWARD(in, 0)
     fmi2FMUstate captured = NULL;
     fmi2Status status = settle(in, inner.GetFMUstate(in->inner, &captured));
     if (status > fmi2Warning) {
@@ -645,9 +837,11 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     if (saved == NULL) {
         return fmi2Error;
     }
+    FORWARD(in, 1)
     fmi2Status status = inner.SetFMUstate(in->inner, saved->inner);
     if (status <= fmi2Warning) {
         in->state = saved->state;
+        pull_inputs(in); /* the state's inputs */
     }
     return settle(in, status);
 }
@@ -737,6 +931,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 /* --- FMI 2.0: status and what the FMU does not support ------------------------------------------------------- */
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     BEGIN("fmi2GetStatus", MASK_GetStatus)
+    FORWARD(in, 0)
     return value == NULL ? fail(in, "fmi2GetStatus: value is NULL") : settle(in, inner.GetStatus(in->inner, s, value));
 }
 
@@ -746,6 +941,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
         if (value == NULL) {                                                                                  \
             return fail(in, "fmi2Get" #Type "Status: value is NULL");                                         \
         }                                                                                                     \
+        FORWARD(in, 0)                                                                                        \
         return settle(in, inner.Get##Type##Status(in->inner, s, value));                                      \
     }
 
