@@ -70,8 +70,8 @@ class StaticThrustActuation(Actuation):
         self.u_tail, applied_phi, saturated_phi = maps.tail.command(F_phi)
         self.u_main, applied_psi, saturated_psi = maps.main.command(F_psi)
         self.F_phi_cmd, self.F_psi_cmd = F_phi, F_psi
-        self.omega_tail_cmd = maps.tail.table.speed_at(self.u_tail)
-        self.omega_main_cmd = maps.main.table.speed_at(self.u_main)
+        self.omega_tail_cmd = maps.tail.speed_at(self.u_tail)
+        self.omega_main_cmd = maps.main.speed_at(self.u_main)
         return applied_phi, applied_psi, saturated_phi, saturated_psi
 
     def idle(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
@@ -85,11 +85,11 @@ class SpeedLoop:
     It keeps the controller's model of the rotor's speed (``model_speed``, rpm) and whether the tachometer is
     live: its reading has moved from the one at initialisation (``initial_reading``)."""
 
-    __slots__ = ("inverse", "table", "K", "bandwidth", "model_speed", "initial_reading", "live")
+    __slots__ = ("inverse", "K", "bandwidth", "model_speed", "initial_reading", "live")
     STATE = ("model_speed", "initial_reading", "live")
 
     def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float, initial_reading: float) -> None:
-        self.inverse, self.table = inverse, inverse.table
+        self.inverse = inverse
         self.K, self.bandwidth = K, bandwidth
         self.model_speed = inverse.speed_at_zero
         self.initial_reading, self.live = initial_reading, False
@@ -104,16 +104,16 @@ class SpeedLoop:
     def command(self, force: float, speed: float) -> tuple[float, float, bool]:
         """(PWM, demanded speed in rpm, demand beyond the rotor's range?) for the thrust ``force`` (N) at the rotor
         speed ``speed`` (rpm)."""
-        inverse, table = self.inverse, self.table
+        inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
-        speed_demand = table.speed_for(force)
-        u = table.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
+        speed_demand = inverse.speed_for(force)
+        u = inverse.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
         return saturate(u), speed_demand, saturated
 
     def advance_model(self, u: float, T_s: float) -> None:
         """Step the model's speed over one sample (explicit Euler) with the PWM ``u``, while it is in use."""
         if not self.live:
-            self.model_speed += T_s * self.K * (u - self.table.pwm_for_speed(self.model_speed))
+            self.model_speed += T_s * self.K * (u - self.inverse.pwm_for_speed(self.model_speed))
 
 
 class RotorSpeedActuation(Actuation):
@@ -176,7 +176,7 @@ class RotorSpeedActuation(Actuation):
         """The forces (N) over the next sample at the speeds (rpm), and the model's speeds stepped on."""
         R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
                                        self.k_react_tail)
-        applied = (self.tail.table.force_at_speed(w_tail) + R_phi, self.main.table.force_at_speed(w_main) + R_psi)
+        applied = (self.tail.inverse.force_at_speed(w_tail) + R_phi, self.main.inverse.force_at_speed(w_main) + R_psi)
         self.main.advance_model(self.u_main, self.T_s)
         self.tail.advance_model(self.u_tail, self.T_s)
         return applied

@@ -8,7 +8,7 @@ its nodes; the EKF's disturbance estimates absorb the difference.
 from __future__ import annotations
 
 from fmu_plant.parameters import DEFAULTS
-from fmu_plant.thrust import RotorCharacteristics, RotorTable
+from fmu_plant.thrust import Interpolant, RotorCharacteristics, RotorTable
 
 
 def resample(table: RotorTable, points: int, u_min: float = DEFAULTS.u_min,
@@ -19,15 +19,21 @@ def resample(table: RotorTable, points: int, u_min: float = DEFAULTS.u_min,
 
 
 class InverseThrustMap:
-    """One rotor's force-to-PWM lookup table."""
+    """One rotor's force-to-PWM lookup table, and the table's other maps the controller uses every sample (each
+    an :class:`~fmu_plant.thrust.Interpolant` of this map's own: force (N), PWM (1), speed (rpm))."""
 
-    __slots__ = ("table", "force_min", "force_max", "force_at_zero", "speed_at_zero")
+    __slots__ = ("table", "force_min", "force_max", "force_at_zero", "speed_at_zero", "pwm_for", "speed_at",
+                 "speed_for", "pwm_for_speed", "force_at_speed")
 
     def __init__(self, table: RotorTable) -> None:
         self.table = table
         self.force_min, self.force_max = table.force_min, table.force_max
         self.force_at_zero = table.force_at(0.0)
         self.speed_at_zero = table.speed_at(0.0)
+        u, force, speed = table.u, table.force, table.speed
+        self.pwm_for, self.speed_at = Interpolant(force, u), Interpolant(u, speed)
+        self.speed_for, self.pwm_for_speed = Interpolant(force, speed), Interpolant(speed, u)
+        self.force_at_speed = Interpolant(speed, force)
 
     def command(self, force: float) -> tuple[float, float, bool]:
         """(PWM, force applied at that PWM in N, saturated?) for the demanded ``force`` (N).
@@ -38,7 +44,7 @@ class InverseThrustMap:
             return self.table.u[0], self.force_min, True
         if force >= self.force_max:
             return self.table.u[-1], self.force_max, True
-        return self.table.pwm_for(force), force, False
+        return self.pwm_for(force), force, False
 
 
 class ControllerThrustMaps:

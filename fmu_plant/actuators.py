@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 from .parameters import RotorConstants
 from .rotor import RotorDynamics, reaction_forces
-from .thrust import RotorCharacteristics
+from .thrust import Interpolant, RotorCharacteristics
 
 Stage = Callable[[float, float], tuple[float, float, float, float]]
 
@@ -36,11 +36,13 @@ class ThrustActuators:
         self.rotors = rotors
         self.scale_main, self.scale_tail = scale_main, scale_tail
         self.tau_main, self.tau_tail = tau_main, tau_tail
+        main, tail = rotors.main, rotors.tail
+        self.force_main, self.force_tail = Interpolant(main.u, main.force), Interpolant(tail.u, tail.force)
+        self.speed_main, self.speed_tail = Interpolant(main.u, main.speed), Interpolant(tail.u, tail.speed)
 
     def static_thrusts(self, u_main: float, u_tail: float) -> tuple[float, float]:
         """Steady-state (F_phi, F_psi) in N for the PWMs (saturated here)."""
-        return (self.scale_tail * self.rotors.tail.force_at(saturate(u_tail)),
-                self.scale_main * self.rotors.main.force_at(saturate(u_main)))
+        return self.scale_tail * self.force_tail(saturate(u_tail)), self.scale_main * self.force_main(saturate(u_main))
 
     def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:
         """The states (F_phi, F_psi) at rest under the PWMs."""
@@ -69,7 +71,7 @@ class ThrustActuators:
 
     def speeds(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[float, float]:
         """(omega_main, omega_tail) in rpm: the static speeds of the PWMs (this model has no speed state)."""
-        return self.rotors.main.speed_at(saturate(u_main)), self.rotors.tail.speed_at(saturate(u_tail))
+        return self.speed_main(saturate(u_main)), self.speed_tail(saturate(u_tail))
 
 
 class RotorActuators:

@@ -37,7 +37,7 @@ class RotorDynamics:
     the speed characteristic.
     """
 
-    __slots__ = ("table", "K", "thrust_scale", "_speed", "_u", "_du_dw", "_force", "_dF_dw", "_last")
+    __slots__ = ("table", "K", "thrust_scale", "_speed", "_u", "_du_dw", "_force", "_dF_dw", "_last", "_segment")
 
     def __init__(self, table: RotorTable, K: float, thrust_scale: float = 1.0) -> None:
         self.table, self.K, self.thrust_scale = table, K, thrust_scale
@@ -50,6 +50,8 @@ class RotorDynamics:
         self._force = tuple(thrust_scale * f for f in force)
         self._dF_dw = tuple(thrust_scale * (force[i + 1] - force[i]) / (speed[i + 1] - speed[i])
                             for i in range(len(u) - 1))
+        self._segment = (math.nan,) * 7
+        """The last segment :meth:`segment_at` found: the speed stays on one for many steps."""
 
     def static_speed(self, u: float) -> float:
         """w_ss(u): the speed (rpm) the rotor settles at under a constant PWM ``u``."""
@@ -72,16 +74,26 @@ class RotorDynamics:
         """The table segment the speed ``w`` (rpm) lies on, as (low, high, w0, u0, du_dw, F0, dF_dw): for
         low <= w < high, u_ss(w) = u0 + du_dw (w - w0) and F(w) = F0 + dF_dw (w - w0), exactly the arithmetic
         of :meth:`rate_and_thrust`. Beyond the table's speeds the segments are constant (slopes 0)."""
+        segment = self._segment
+        if segment[0] <= w < segment[1]:
+            return segment
         speed = self._speed
         if w < speed[0]:
-            return -math.inf, speed[0], speed[0], self._u[0], 0.0, self._force[0], 0.0
-        if w >= speed[-1]:
-            return speed[-1], math.inf, speed[-1], self._u[-1], 0.0, self._force[-1], 0.0
-        i = min(bisect.bisect_right(speed, w) - 1, self._last)
-        return speed[i], speed[i + 1], speed[i], self._u[i], self._du_dw[i], self._force[i], self._dF_dw[i]
+            segment = -math.inf, speed[0], speed[0], self._u[0], 0.0, self._force[0], 0.0
+        elif w >= speed[-1]:
+            segment = speed[-1], math.inf, speed[-1], self._u[-1], 0.0, self._force[-1], 0.0
+        else:
+            i = min(bisect.bisect_right(speed, w) - 1, self._last)
+            segment = speed[i], speed[i + 1], speed[i], self._u[i], self._du_dw[i], self._force[i], self._dF_dw[i]
+        self._segment = segment
+        return segment
 
     def thrust(self, w: float) -> float:
-        """F(w): the thrust (N) at speed ``w`` (rpm)."""
+        """F(w): the thrust (N) at speed ``w`` (rpm); on the last segment found without a table lookup, with the
+        same arithmetic (its open interior only: there the constant end segments add exactly 0)."""
+        low, high, w0, _, _, F0, dF_dw = self._segment
+        if low < w < high:
+            return F0 + dF_dw * (w - w0)
         return self.rate_and_thrust(0.0, w)[1]
 
     def time_constant(self, u: float) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import bisect
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,9 +77,37 @@ def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> floa
         return ys[0]
     if x >= xs[-1]:
         return ys[-1]
+    x0, x1, y0, dy, dx = _segment(xs, ys, x)
+    return y0 + dy * (x - x0) / dx
+
+
+def _segment(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> tuple[float, float, float, float, float]:
+    """(x0, x1, y0, y1 - y0, x1 - x0) of the segment x0 <= x < x1 of the table, for x inside it."""
     i = bisect.bisect_right(xs, x) - 1
     x0, x1 = xs[i], xs[i + 1]
-    return ys[i] + (ys[i + 1] - ys[i]) * (x - x0) / (x1 - x0)
+    return x0, x1, ys[i], ys[i + 1] - ys[i], x1 - x0
+
+
+class Interpolant:
+    """``x -> _interpolate(xs, ys, x)``, remembering the segment of the last argument strictly inside one: an
+    argument that stays on a segment (a rotor's PWM or speed from one sample to the next) needs no search. The
+    arithmetic is :func:`_interpolate`'s, so the doubles are the same; the segment is one tuple, replaced whole,
+    so threads sharing an interpolant cannot see half of one."""
+
+    __slots__ = ("xs", "ys", "_last")
+
+    def __init__(self, xs: tuple[float, ...], ys: tuple[float, ...]) -> None:
+        self.xs, self.ys = xs, ys
+        self._last = (math.nan, math.nan, 0.0, 0.0, 1.0)
+
+    def __call__(self, x: float) -> float:
+        x0, x1, y0, dy, dx = self._last
+        if x0 < x < x1:
+            return y0 + dy * (x - x0) / dx
+        xs = self.xs
+        if xs[0] < x < xs[-1]:
+            self._last = _segment(xs, self.ys, x)
+        return _interpolate(xs, self.ys, x)
 
 
 @dataclass(frozen=True)
