@@ -336,9 +336,9 @@ class DeclaredSlave(Fmi2Slave):
     def _take_shared_values(self, offer: list[float]) -> None:
         """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours."""
         address, n_inputs, n_outputs = (int(value) for value in offer)
-        reals = [(vr, v) for vr, v in enumerate(self.VARIABLES) if v.type_name == "Real"]
-        inputs = tuple(v.name for _, v in reals if v.causality == "input")
-        outputs = [v.name for _, v in reals if v.causality == "output"]
+        reals = [v for v in self.VARIABLES if v.type_name == "Real"]  # in value reference order (registration's)
+        inputs = tuple(v.name for v in reals if v.causality == "input")
+        outputs = [v.name for v in reals if v.causality == "output"]
         if (n_inputs, n_outputs) == (len(inputs), len(outputs)) and sorted(outputs) == sorted(self.OUTPUTS):
             order = tuple(self.OUTPUTS.index(name) for name in outputs)
             self._shared = SharedValues(address, inputs, order)
