@@ -58,11 +58,16 @@ def unpacked(plant_fmu: Path, controller_fmu: Path, tmp_path_factory: pytest.Tem
 
 
 def references(folder: Path) -> dict[str, str]:
-    """Value references the host needs: every Real, an output, an Integer, and the fixed parameter m_m."""
+    """Value references the host needs: every Real, the Real inputs and outputs, an output, an Integer, and the
+    fixed parameter m_m."""
     variables = list(ET.parse(folder / "modelDescription.xml").getroot().iter("ScalarVariable"))
     by_name = {v.get("name"): v for v in variables}
     return {
         "reals": ",".join(v.get("valueReference") for v in variables if v[0].tag == "Real"),
+        "inputs": ",".join(v.get("valueReference") for v in variables
+                           if v[0].tag == "Real" and v.get("causality") == "input"),
+        "outputs": ",".join(v.get("valueReference") for v in variables
+                            if v[0].tag == "Real" and v.get("causality") == "output"),
         "output": next(v.get("valueReference") for v in variables if v.get("causality") == "output"),
         "integer": next(v.get("valueReference") for v in variables if v[0].tag == "Integer"),
         "fixed": by_name[BAD_PARAMETER].get("valueReference"),
@@ -98,10 +103,21 @@ def test_every_misuse_gets_its_status_and_the_host_survives(host: Path, unpacked
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("model", MODELS)
 def test_valgrind_finds_no_memory_error_from_load_to_exit(host: Path, unpacked: dict[str, Path], model: str) -> None:
+    """Also as a master drives a step: inputs set, outputs and inputs read back from the front's shared values
+    and checked against what Python has."""
     valgrind = (shutil.which("valgrind"), "--error-exitcode=99", f"--suppressions={SUPPRESSIONS}", "-q")
-    done = run_host(host, unpacked[model], model, "run", "0.02", "0.001", references(unpacked[model])["reals"],
-                    prefix=valgrind)
+    refs = references(unpacked[model])
+    done = run_host(host, unpacked[model], model, "run", "0.02", "0.001", refs["reals"], refs["inputs"],
+                    refs["outputs"], prefix=valgrind)
     assert (done.returncode, done.stdout, done.stderr) == (0, "steps 20\n", "")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_a_masters_inputs_and_outputs_read_back_as_python_has_them(host: Path, unpacked: dict[str, Path],
+                                                                    model: str) -> None:
+    refs = references(unpacked[model])
+    done = run_host(host, unpacked[model], model, "run", "2", "0.001", refs["reals"], refs["inputs"], refs["outputs"])
+    assert (done.returncode, done.stdout, done.stderr) == (0, "steps 2001\n", "")
 
 
 def test_a_virtual_environments_packages_are_seen(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:

@@ -1,11 +1,15 @@
 /* A minimal FMI 2.0 co-simulation host for the tests: it loads an FMU's binary with dlopen, as any C host
    does, with nothing exported (no LD_PRELOAD, PYTHONHOME or PYTHONPATH), and checks every returned status.
 
-   fmi_host DIR MODEL run STOP STEP REALS
+   fmi_host DIR MODEL run STOP STEP REALS [INPUTS OUTPUTS]
        What the FMU Compliance Checker does with -k cs -h STEP -s STOP: instantiate, setupExperiment,
        enter/exit initialisation, fmi2GetReal of the Real variables REALS (comma-separated value references)
        after initialisation and after every step, fmi2DoStep with the clock added up step by step while it is
        below STOP (so rounding may add one step), terminate, free, dlclose. Prints "steps N".
+       With INPUTS and OUTPUTS (Real inputs and outputs, value references in REALS' order), as a co-simulation
+       master does: before each step fmi2SetReal of the inputs to new values; after it fmi2GetReal of the
+       inputs alone and of the outputs alone (which the front answers from the values it shares with the
+       slave), checked against the values set and against the outputs within REALS (which it forwards).
    fmi_host DIR MODEL bad REALS OUTPUT INTEGER FIXED PARAMETER BAD_VALUE
        Every misuse: calls in the wrong state, unknown, huge and wrongly typed value references, setting an
        output or a fixed parameter after initialisation, NULL arguments, a bad parameter, a forced fmi2Fatal
@@ -113,10 +117,46 @@ static void initialise(fmi2Component c) {
     expect(fmi.ExitInitializationMode(c), fmi2OK, "fmi2ExitInitializationMode", NULL);
 }
 
-static int run(const char *dir, const char *model, double stop, double step, const char *reals) {
-    fmi2ValueReference vr[MAX_REALS];
-    fmi2Real values[MAX_REALS];
+/* The position of reference r in vr[0..n), or n. */
+static size_t position(const fmi2ValueReference vr[], size_t n, fmi2ValueReference r) {
+    size_t i = 0;
+    while (i < n && vr[i] != r) {
+        i++;
+    }
+    return i;
+}
+
+/* The master's calls around a step: inputs set before it, inputs and outputs read alone after it. */
+static void set_inputs(fmi2Component c, const fmi2ValueReference in[], size_t n_in, long k, fmi2Real set[]) {
+    for (size_t i = 0; i < n_in; i++) {
+        set[i] = 0.25 * (double)((k + (long)i) % 7 - 3) / 3.0; /* within every input's range */
+    }
+    expect(fmi.SetReal(c, in, n_in, set), fmi2OK, "fmi2SetReal of the inputs", NULL);
+}
+
+static void check_shared(fmi2Component c, const fmi2ValueReference in[], size_t n_in, const fmi2Real set[],
+                         const fmi2ValueReference out[], size_t n_out, const fmi2ValueReference vr[], size_t n,
+                         const fmi2Real all[]) {
+    fmi2Real got[MAX_REALS];
+    expect(fmi.GetReal(c, in, n_in, got), fmi2OK, "fmi2GetReal of the inputs", NULL);
+    for (size_t i = 0; i < n_in; i++) {
+        check(got[i] == set[i], "input %u reads %.17g after a step, set to %.17g", in[i], got[i], set[i]);
+    }
+    expect(fmi.GetReal(c, out, n_out, got), fmi2OK, "fmi2GetReal of the outputs", NULL);
+    for (size_t i = 0; i < n_out; i++) {
+        size_t j = position(vr, n, out[i]);
+        check(j < n && got[i] == all[j], "output %u reads %.17g alone, %.17g among every Real", out[i], got[i],
+              j < n ? all[j] : 0.0);
+    }
+}
+
+static int run(const char *dir, const char *model, double stop, double step, const char *reals,
+               const char *inputs, const char *outputs) {
+    fmi2ValueReference vr[MAX_REALS], in[MAX_REALS], out[MAX_REALS];
+    fmi2Real values[MAX_REALS], set[MAX_REALS];
     size_t n = parse_references(reals, vr);
+    size_t n_in = inputs != NULL ? parse_references(inputs, in) : 0;
+    size_t n_out = outputs != NULL ? parse_references(outputs, out) : 0;
     fmi2Component c = instantiate(dir, model, "run");
     check(c != NULL, "fmi2Instantiate returned NULL");
     if (c == NULL) {
@@ -128,10 +168,18 @@ static int run(const char *dir, const char *model, double stop, double step, con
     expect(fmi.GetReal(c, vr, n, values), fmi2OK, "fmi2GetReal after initialisation", NULL);
     long steps = 0;
     for (double t = 0.0; t < stop; t += step) { /* the clock added up, as the Compliance Checker does */
+        if (n_in > 0) {
+            set_inputs(c, in, n_in, steps, set);
+        }
         fmi2Status status = fmi.DoStep(c, t, step, fmi2True);
         if (status != fmi2OK) {
             check(0, "fmi2DoStep(%.17g, %g) returned %d", t, step, (int)status);
             break;
+        }
+        if (n_in > 0) {
+            fmi2Real all[MAX_REALS];
+            expect(fmi.GetReal(c, vr, n, all), fmi2OK, "fmi2GetReal of every Real", NULL);
+            check_shared(c, in, n_in, set, out, n_out, vr, n, all);
         }
         expect(fmi.GetReal(c, vr, n, values), fmi2OK, "fmi2GetReal after a step", NULL);
         steps++;
@@ -269,7 +317,8 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
 
 int main(int argc, char **argv) {
     if (argc < 4) {
-        fprintf(stderr, "usage: fmi_host DIR MODEL run STOP STEP REALS | bad REALS OUTPUT INTEGER FIXED PARAMETER VALUE\n");
+        fprintf(stderr, "usage: fmi_host DIR MODEL run STOP STEP REALS [INPUTS OUTPUTS] | bad REALS OUTPUT INTEGER "
+                        "FIXED PARAMETER VALUE\n");
         return 2;
     }
     char path[4200];
@@ -290,8 +339,9 @@ int main(int argc, char **argv) {
     LOAD(SerializeFMUstate) LOAD(DeSerializeFMUstate)
 #undef LOAD
     int status;
-    if (strcmp(argv[3], "run") == 0 && argc == 7) {
-        status = run(argv[1], argv[2], atof(argv[4]), atof(argv[5]), argv[6]);
+    if (strcmp(argv[3], "run") == 0 && (argc == 7 || argc == 9)) {
+        status = run(argv[1], argv[2], atof(argv[4]), atof(argv[5]), argv[6], argc == 9 ? argv[7] : NULL,
+                     argc == 9 ? argv[8] : NULL);
     } else if (strcmp(argv[3], "bad") == 0 && argc == 10) {
         status = bad(argv[1], argv[2], argv[4], (fmi2ValueReference)atol(argv[5]), (fmi2ValueReference)atol(argv[6]),
                      (fmi2ValueReference)atol(argv[7]), (fmi2ValueReference)atol(argv[8]), atof(argv[9]));
