@@ -471,14 +471,56 @@ static fmi2Status before_forward(Instance *in, int changes) {
     return settle(in, inner.SetReal(in->inner, input_refs, n_inputs, in->shared + SHARED_HEADER));
 }
 
-/* Whether every reference has a slot (the caller checked that they are Reals). */
-static int all_slotted(const fmi2ValueReference vr[], size_t nvr, long first, long end) {
+/* Whether a Real's slot is an input's (inputs come first), or any slot at all. */
+static int is_input_slot(fmi2ValueReference vr) {
+    return slot_of[vr] >= SHARED_HEADER && slot_of[vr] < (long)(SHARED_HEADER + n_inputs);
+}
+
+static int is_slot(fmi2ValueReference vr) {
+    return slot_of[vr] >= SHARED_HEADER;
+}
+
+static int all_are(int (*test)(fmi2ValueReference), const fmi2ValueReference vr[], size_t nvr) {
     for (size_t i = 0; i < nvr; i++) {
-        if (slot_of[vr[i]] < first || slot_of[vr[i]] >= end) {
+        if (!test(vr[i])) {
             return 0;
         }
     }
     return 1;
+}
+
+/* fmi2GetReal from the slots, when they hold what the slave would answer; 1 if answered. */
+static int get_shared(Instance *in, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    if (!in->outputs_fresh || in->state != STEP_COMPLETE || !all_are(is_slot, vr, nvr)) {
+        return 0;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        value[i] = in->shared[slot_of[vr[i]]];
+    }
+    return 1;
+}
+
+/* fmi2SetReal of inputs only in StepComplete, into the slots for the slave's next doStep (its outputs do not
+   change until then); 1 if done. */
+static int set_shared(Instance *in, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    if (!in->sharing || in->state != STEP_COMPLETE || !all_are(is_input_slot, vr, nvr)) {
+        return 0;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        in->shared[slot_of[vr[i]]] = value[i];
+    }
+    in->shared[NEWER_INPUTS] = 1.0;
+    return 1;
+}
+
+/* After a forwarded fmi2SetReal that succeeded: its inputs into their slots, which mirror the slave's inputs. */
+static void mirror_inputs(Instance *in, fmi2Status status, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Real value[]) {
+    for (size_t i = 0; in->sharing && status <= fmi2Warning && i < nvr; i++) {
+        if (is_input_slot(vr[i])) {
+            in->shared[slot_of[vr[i]]] = value[i];
+        }
+    }
 }
 
 #define FORWARD(in, changes)                                                                                  \
@@ -644,14 +686,18 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                             stopTime));
 }
 
+/* After a call that moves the instance to state: there, unless pythonfmu returned status above Warning. */
+static fmi2Status moved(Instance *in, fmi2Status status, int state) {
+    if (status <= fmi2Warning) {
+        in->state = state;
+    }
+    return settle(in, status);
+}
+
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     BEGIN("fmi2EnterInitializationMode", MASK_EnterInitializationMode)
     FORWARD(in, 1)
-    fmi2Status status = inner.EnterInitializationMode(in->inner);
-    if (status <= fmi2Warning) {
-        in->state = INITIALIZATION_MODE;
-    }
-    return settle(in, status);
+    return moved(in, inner.EnterInitializationMode(in->inner), INITIALIZATION_MODE);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -662,20 +708,13 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (status <= fmi2Warning && in->logged >= fmi2Error) {
         status = fmi2Error; /* the model reported a problem (a bad parameter) in its log */
     }
-    if (status <= fmi2Warning) {
-        in->state = STEP_COMPLETE;
-    }
-    return settle(in, status);
+    return moved(in, status, STEP_COMPLETE);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     BEGIN("fmi2Terminate", MASK_Terminate)
     FORWARD(in, 1)
-    fmi2Status status = inner.Terminate(in->inner);
-    if (status <= fmi2Warning) {
-        in->state = TERMINATED;
-    }
-    return settle(in, status);
+    return moved(in, inner.Terminate(in->inner), TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
@@ -703,84 +742,45 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 }
 
 /* --- FMI 2.0: getters and setters ----------------------------------------------------------------------------- */
-#define GETTER(Type, TYPE, CType)                                                                             \
+/* Each getter and setter: the state and the references checked, then SHORTCUT (the Reals' shared values), then
+   the call forwarded and, for setters, AFTER with its status. */
+#define GETTER(Type, TYPE, CType, SHORTCUT)                                                                   \
     fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, CType value[]) {    \
         BEGIN("fmi2Get" #Type, MASK_Get)                                                                      \
         if (check_references(in, "fmi2Get" #Type, TYPE, 0, vr, nvr, value) != fmi2OK) {                      \
             return fmi2Error;                                                                                 \
         }                                                                                                     \
-        if (nvr == 0) {                                                                                       \
+        if (nvr == 0 || SHORTCUT) {                                                                           \
             return fmi2OK;                                                                                    \
         }                                                                                                     \
         FORWARD(in, 0)                                                                                        \
         return settle(in, inner.Get##Type(in->inner, vr, nvr, value));                                        \
     }
 
-#define SETTER(Type, TYPE, CType)                                                                             \
+#define SETTER(Type, TYPE, CType, SHORTCUT, AFTER)                                                            \
     fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                     \
                              const CType value[]) {                                                           \
         BEGIN("fmi2Set" #Type, MASK_Set)                                                                      \
         if (check_references(in, "fmi2Set" #Type, TYPE, 1, vr, nvr, value) != fmi2OK) {                       \
             return fmi2Error;                                                                                 \
         }                                                                                                     \
-        if (nvr == 0) {                                                                                       \
+        if (nvr == 0 || SHORTCUT) {                                                                           \
             return fmi2OK;                                                                                    \
         }                                                                                                     \
         FORWARD(in, 1)                                                                                        \
-        return settle(in, inner.Set##Type(in->inner, vr, nvr, value));                                        \
+        fmi2Status status = settle(in, inner.Set##Type(in->inner, vr, nvr, value));                           \
+        AFTER;                                                                                                \
+        return status;                                                                                        \
     }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    BEGIN("fmi2GetReal", MASK_Get)
-    if (check_references(in, "fmi2GetReal", REAL, 0, vr, nvr, value) != fmi2OK) {
-        return fmi2Error;
-    }
-    if (nvr == 0) {
-        return fmi2OK;
-    }
-    if (in->outputs_fresh && in->state == STEP_COMPLETE &&
-        all_slotted(vr, nvr, SHARED_HEADER, (long)(SHARED_HEADER + n_inputs + n_outputs))) {
-        for (size_t i = 0; i < nvr; i++) {
-            value[i] = in->shared[slot_of[vr[i]]];
-        }
-        return fmi2OK;
-    }
-    FORWARD(in, 0)
-    return settle(in, inner.GetReal(in->inner, vr, nvr, value));
-}
-
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    BEGIN("fmi2SetReal", MASK_Set)
-    if (check_references(in, "fmi2SetReal", REAL, 1, vr, nvr, value) != fmi2OK) {
-        return fmi2Error;
-    }
-    if (nvr == 0) {
-        return fmi2OK;
-    }
-    int inputs_only = in->sharing && all_slotted(vr, nvr, SHARED_HEADER, (long)(SHARED_HEADER + n_inputs));
-    if (inputs_only && in->state == STEP_COMPLETE) { /* the slave's outputs do not change until its doStep */
-        for (size_t i = 0; i < nvr; i++) {
-            in->shared[slot_of[vr[i]]] = value[i];
-        }
-        in->shared[NEWER_INPUTS] = 1.0;
-        return fmi2OK;
-    }
-    FORWARD(in, 1)
-    fmi2Status status = settle(in, inner.SetReal(in->inner, vr, nvr, value));
-    for (size_t i = 0; in->sharing && status <= fmi2Warning && i < nvr; i++) {
-        if (slot_of[vr[i]] >= SHARED_HEADER && slot_of[vr[i]] < (long)(SHARED_HEADER + n_inputs)) {
-            in->shared[slot_of[vr[i]]] = value[i]; /* the input slots mirror the slave's inputs */
-        }
-    }
-    return status;
-}
-
-GETTER(Integer, INTEGER, fmi2Integer)
-GETTER(Boolean, BOOLEAN, fmi2Boolean)
-GETTER(String, STRING, fmi2String)
-SETTER(Integer, INTEGER, fmi2Integer)
-SETTER(Boolean, BOOLEAN, fmi2Boolean)
-SETTER(String, STRING, fmi2String)
+GETTER(Real, REAL, fmi2Real, get_shared(in, vr, nvr, value))
+GETTER(Integer, INTEGER, fmi2Integer, 0)
+GETTER(Boolean, BOOLEAN, fmi2Boolean, 0)
+GETTER(String, STRING, fmi2String, 0)
+SETTER(Real, REAL, fmi2Real, set_shared(in, vr, nvr, value), mirror_inputs(in, status, vr, nvr, value))
+SETTER(Integer, INTEGER, fmi2Integer, 0, (void)status)
+SETTER(Boolean, BOOLEAN, fmi2Boolean, 0, (void)status)
+SETTER(String, STRING, fmi2String, 0, (void)status)
 
 /* --- FMI 2.0: FMU states -------------------------------------------------------------------------------------- */
 /* A saved state: pythonfmu's, with the front's state at the time, so that restoring it restores both. */
