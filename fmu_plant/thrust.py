@@ -102,12 +102,12 @@ class Interpolant:
 
     def __call__(self, x: float) -> float:
         x0, x1, y0, dy, dx = self._last
-        if x0 < x < x1:
-            return y0 + dy * (x - x0) / dx
-        xs = self.xs
-        if xs[0] < x < xs[-1]:
-            self._last = _segment(xs, self.ys, x)
-        return _interpolate(xs, self.ys, x)
+        if not x0 < x < x1:
+            xs = self.xs
+            if not xs[0] < x < xs[-1]:
+                return _interpolate(xs, self.ys, x)  # an end, beyond it, or NaN
+            self._last = x0, x1, y0, dy, dx = _segment(xs, self.ys, x)
+        return y0 + dy * (x - x0) / dx
 
 
 @dataclass(frozen=True)
