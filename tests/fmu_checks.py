@@ -7,7 +7,9 @@ import zipfile
 from collections.abc import Callable
 from typing import Any
 
-from cosim.fmu_instance import FmuInstance
+import numpy as np
+
+from cosim.fmu_instance import FMI2_OK, FmuInstance
 
 
 def continuations_from_saved_state(instance: FmuInstance, run_on: Callable[[], Any]) -> tuple[Any, Any, Any]:
@@ -22,6 +24,21 @@ def continuations_from_saved_state(instance: FmuInstance, run_on: Callable[[], A
     from_bytes = run_on()
     fmu.freeFMUstate(state)
     return first, again, from_bytes
+
+
+def open_loop(plant: FmuInstance, u_main: Callable[[float], float], u_tail: Callable[[float], float], step: float,
+              t_end: float, names: list[str]) -> np.ndarray:
+    """Drive an initialised plant FMU with the PWMs u_main(t), u_tail(t) set at each step's start; the Reals
+    ``names`` after every step, one row per step."""
+    port = plant.real_port(names)
+    rows = []
+    for k in range(round(t_end / step)):
+        t = k * step
+        plant.set({"u_main": u_main(t), "u_tail": u_tail(t)})
+        assert plant.do_step(t, step) == FMI2_OK
+        port.read()
+        rows.append(tuple(port.values))
+    return np.array(rows)
 
 
 def archive_contents(data: bytes) -> dict[str, bytes]:

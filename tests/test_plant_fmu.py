@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
-from fmu_checks import continuations_from_saved_state
+from fmu_checks import continuations_from_saved_state, open_loop
 from reference_plant import reference_plant
 
 from cosim.fmu_instance import FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FmuInstance
@@ -65,14 +65,8 @@ def test_open_loop_matches_an_independent_dop853_integration(plant: FmuInstance)
     step, t_end = 1e-3, 20.0
     reference = reference_plant(u_main, u_tail, step, t_end)
     start(plant, {"encoder_counts": 0})
-    port = plant.real_port(["phi", "psi"])
-    worst = 0.0
-    for k in range(round(t_end / step)):
-        t = k * step
-        plant.set({"u_main": u_main(t), "u_tail": u_tail(t)})
-        assert plant.do_step(t, step) == FMI2_OK
-        port.read()
-        worst = max(worst, abs(port.values[0] - reference[k + 1, 0]), abs(port.values[1] - reference[k + 1, 2]))
+    angles = open_loop(plant, u_main, u_tail, step, t_end, ["phi", "psi"])
+    worst = np.abs(angles - reference[1:, [0, 2]]).max()
     assert worst <= 1e-8
     assert np.ptp(reference[:, 0]) > 0.5 and np.ptp(reference[:, 2]) > 0.5  # a real excitation
 

@@ -8,9 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_checks import open_loop
 from reference_plant import reference_plant
 
-from cosim.fmu_instance import FMI2_OK, FmuInstance
+from cosim.fmu_instance import FmuInstance
 from fmu_controller.controller import ControllerConfig
 from fmu_plant.parameters import DEFAULTS, PARAMETERS_FILE, ROTOR_DEFAULTS, ROTORS_FILE
 from fmu_plant.plant import PlantConfig, PlantCore
@@ -154,18 +155,11 @@ def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(p
     try:
         plant.initialize(0.0, None, {"encoder_counts": 0, "rotor_model": 1})
         plant.exit_initialization()
-        port = plant.real_port(["phi", "psi", "omega_main", "omega_tail"])
-        angle, speed = 0.0, 0.0
-        for k in range(round(t_end / step)):
-            t = k * step
-            plant.set({"u_main": u_main(t), "u_tail": u_tail(t)})
-            assert plant.do_step(t, step) == FMI2_OK
-            port.read()
-            phi, psi, w_main, w_tail = port.values
-            angle = max(angle, abs(phi - reference[k + 1, 0]), abs(psi - reference[k + 1, 2]))
-            speed = max(speed, abs(w_main - reference[k + 1, 4]), abs(w_tail - reference[k + 1, 5]))
+        rows = open_loop(plant, u_main, u_tail, step, t_end, ["phi", "psi", "omega_main", "omega_tail"])
     finally:
         plant.close()
+    angle = np.abs(rows[:, :2] - reference[1:, [0, 2]]).max()
+    speed = np.abs(rows[:, 2:] - reference[1:, [4, 5]]).max()
     assert angle <= 2e-7 and speed <= 1e-3  # RK4 at 1 ms on a piecewise-linear rotor model (5e-8 rad, 2e-4 rpm)
     assert np.ptp(reference[:, 0]) > 0.3 and np.ptp(reference[:, 2]) > 0.3  # a real excitation
     assert np.ptp(reference[:, 4]) > 1000.0 and np.ptp(reference[:, 5]) > 1000.0

@@ -190,11 +190,22 @@ static int run(const char *dir, const char *model, double stop, double step, con
     return 0;
 }
 
+/* fmi2SetReal of reference set must be refused naming word, and leave the Real read unchanged; that is read
+   before and after (in state Error then). */
+static void refused_and_unwritten(fmi2Component c, fmi2ValueReference set, fmi2ValueReference read,
+                                  const char *what, const char *word) {
+    fmi2Real value = 123.456, before, after;
+    expect(fmi.GetReal(c, &read, 1, &before), fmi2OK, "fmi2GetReal before a refused fmi2SetReal", NULL);
+    expect(fmi.SetReal(c, &set, 1, &value), fmi2Error, what, word, NULL);
+    expect(fmi.GetReal(c, &read, 1, &after), fmi2OK, "fmi2GetReal in state Error", NULL);
+    check(before == after, "%s changed value reference %u from %g to %g", what, read, before, after);
+}
+
 static int bad(const char *dir, const char *model, const char *reals, fmi2ValueReference output,
                fmi2ValueReference integer, fmi2ValueReference fixed, fmi2ValueReference parameter,
                double bad_value) {
     fmi2ValueReference vr[MAX_REALS], huge = 4294967295u, unknown = 100000u;
-    fmi2Real values[MAX_REALS], value = 123.456, before, after;
+    fmi2Real values[MAX_REALS], value = 123.456, after;
     size_t n = parse_references(reals, vr);
     fmi2ValueReference last = vr[n - 1];
     fmi2Component c = instantiate(dir, model, "bad");
@@ -234,10 +245,7 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
     /* value references: nothing is written */
     expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
     initialise(c);
-    expect(fmi.GetReal(c, &last, 1, &before), fmi2OK, "fmi2GetReal of the last Real", NULL);
-    expect(fmi.SetReal(c, &huge, 1, &value), fmi2Error, "fmi2SetReal(4294967295)", "4294967295", NULL);
-    expect(fmi.GetReal(c, &last, 1, &after), fmi2OK, "fmi2GetReal in state Error", NULL);
-    check(before == after, "fmi2SetReal(4294967295) changed the last Real from %g to %g", before, after);
+    refused_and_unwritten(c, huge, last, "fmi2SetReal(4294967295)", "4294967295");
     expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
     initialise(c);
     expect(fmi.GetReal(c, &unknown, 1, &after), fmi2Error, "fmi2GetReal of an unknown reference", "100000", NULL);
@@ -246,10 +254,7 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
     expect(fmi.GetReal(c, &integer, 1, &after), fmi2Error, "fmi2GetReal of an Integer", "Integer", NULL);
     expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
     initialise(c);
-    expect(fmi.GetReal(c, &output, 1, &before), fmi2OK, "fmi2GetReal of an output", NULL);
-    expect(fmi.SetReal(c, &output, 1, &value), fmi2Error, "fmi2SetReal of an output", "an output", NULL);
-    expect(fmi.GetReal(c, &output, 1, &after), fmi2OK, "fmi2GetReal in state Error", NULL);
-    check(before == after, "fmi2SetReal of an output changed it from %g to %g", before, after);
+    refused_and_unwritten(c, output, output, "fmi2SetReal of an output", "an output");
     expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
     initialise(c);
     expect(fmi.SetReal(c, &fixed, 1, &value), fmi2Error, "fmi2SetReal of a fixed parameter after initialisation",
