@@ -1,8 +1,8 @@
 """The one build step pyproject.toml cannot declare: the wheel carries the released FMUs and SSP.
 
 ``artifacts/*.fmu`` and ``artifacts/*.ssp`` (committed, and checked against a fresh build of the sources
-by ``tests/test_release_artifacts.py``) are copied into the wheel as ``cosim/artifacts/``, where
-``cosim.paths`` finds them after ``$TRAS_COSIM_ARTIFACTS`` and ``./artifacts``. The sdist carries them too
+by ``tests/fmus/test_release_artifacts.py``) are copied into the wheel as ``cosim/artifacts/``, where
+``cosim.common.paths`` finds them after ``$TRAS_COSIM_ARTIFACTS`` and ``./artifacts``. The sdist carries them too
 (``MANIFEST.in``), so a wheel built from the sdist has them. An editable install reads the checkout's
 ``artifacts/`` in place and copies nothing. Everything else is in ``pyproject.toml``.
 """
@@ -15,7 +15,7 @@ from setuptools.command.build_py import build_py
 SOURCE = Path("artifacts")
 PATTERNS = ("*.fmu", "*.ssp")
 PACKAGED = Path("cosim", "artifacts")
-"""Where the artifacts go inside the wheel, relative to its root (``cosim.paths.PACKAGED_ARTIFACTS``)."""
+"""Where the artifacts go inside the wheel, relative to its root (``cosim.common.paths.PACKAGED_ARTIFACTS``)."""
 
 
 class BuildPyWithArtifacts(build_py):

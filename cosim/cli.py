@@ -14,9 +14,9 @@ import shlex
 import sys
 from pathlib import Path
 
-from .config_errors import ConfigError
-from .master import CosimError, RunInterrupted
-from .paths import BUILD_HELP, LOOKUP_HELP
+from .common.errors import ConfigError
+from .common.paths import BUILD_HELP, LOOKUP_HELP
+from .run.master import CosimError, RunInterrupted
 
 DEFAULT_RESULTS = Path("results")
 MAIN_SCENARIOS = ("paper", "robust", "paper-rig", "robust-rig")
@@ -24,8 +24,8 @@ FMU_DIR_HELP = f"folder holding the FMUs (default: {LOOKUP_HELP})"
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    from .fmu_build import build_all
-    from .paths import artifacts_dir, build_dir
+    from .build.fmu_builder import build_all
+    from .common.paths import artifacts_dir, build_dir
 
     dest = (args.dest or build_dir()).resolve()
     for path in build_all(dest):
@@ -39,8 +39,8 @@ def cmd_build(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     from fmpy.validation import validate_fmu
 
-    from .fmu_build import RECIPES
-    from .paths import artifacts_dir
+    from .build.fmu_builder import RECIPES
+    from .common.paths import artifacts_dir
 
     failed = 0
     for recipe in RECIPES:
@@ -54,9 +54,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .master import run_scenario
-    from .report import write_report
-    from .scenario import load_scenario
+    from .analysis.report import write_report
+    from .run.master import run_scenario
+    from .system.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     if args.coupling:
@@ -80,7 +80,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .report import write_report
+    from .analysis.report import write_report
 
     for folder in args.dirs:
         report = write_report(Path(folder))
@@ -90,10 +90,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.sweep:
-        from .sweep.bench import run_sweep_benchmark
+        from .bench.sweep import run_sweep_benchmark
 
         return run_sweep_benchmark(args)
-    from .bench import run_benchmark
+    from .bench.closed_loop import run_benchmark
 
     return run_benchmark(args)
 
@@ -112,7 +112,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_env(args: argparse.Namespace) -> int:
-    from .hostenv import HostEnvError, export_lines
+    from .tools.host_environment import HostEnvError, export_lines
 
     try:
         sys.stdout.write(export_lines())
@@ -123,9 +123,9 @@ def cmd_env(args: argparse.Namespace) -> int:
 
 
 def cmd_other_tools(args: argparse.Namespace) -> int:
-    from .other_tools import ToolError, compare_tools
-    from .paths import artifacts_dir
-    from .ssp import SSP_NAME
+    from .build.ssp import SSP_NAME
+    from .common.paths import artifacts_dir
+    from .tools.libcosim_ecos import ToolError, compare_tools
 
     try:
         return compare_tools(args.ssp or artifacts_dir() / SSP_NAME, args.tool or None, args.stop_time)
@@ -135,7 +135,7 @@ def cmd_other_tools(args: argparse.Namespace) -> int:
 
 
 def cmd_crosscheck(args: argparse.Namespace) -> int:
-    from .cross_check import write_cross_check
+    from .tools.cross_check import write_cross_check
 
     for folder in write_cross_check(args.dest, args.fmu_dir):
         print(f"cross-check material: {folder}")
@@ -143,11 +143,11 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
 
 
 def cmd_default(args: argparse.Namespace) -> int:
-    from .fmu_build import build_all
-    from .master import run_scenario
-    from .paths import build_dir
-    from .report import write_report, write_summary
-    from .scenario import load_scenario
+    from .analysis.report import write_report, write_summary
+    from .build.fmu_builder import build_all
+    from .common.paths import build_dir
+    from .run.master import run_scenario
+    from .system.scenario import load_scenario
 
     fmu_dir = build_dir()
     for path in build_all(fmu_dir):
@@ -186,8 +186,8 @@ def _listing(scenarios: str, campaigns: str) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line; the built-in scenarios and campaigns it lists are the package's data files."""
-    from .scenario import builtin_scenarios
     from .sweep.campaign import CAMPAIGN_DIR
+    from .system.scenario import builtin_scenarios
 
     scenarios = ", ".join(builtin_scenarios())
     campaigns = ", ".join(sorted(path.stem for path in CAMPAIGN_DIR.glob("*.toml")))

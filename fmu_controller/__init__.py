@@ -7,7 +7,7 @@
 - :mod:`fmu_controller.controller`: :class:`ControllerConfig` and :class:`ControllerCore`, without FMI.
 - :mod:`fmu_controller.slave`: the FMI 2.0 adapter (pythonfmu) around the core.
 
-The dynamics come from :mod:`fmu_plant.tras_model`, the single source of truth shared with the plant.
+The dynamics come from :mod:`fmu_plant.model.tras_model`, the single source of truth shared with the plant.
 Modules here import each other relatively and ``fmu_plant`` absolutely, so that the FMU can load its own
-private copies of both packages (see :mod:`cosim.fmu_build`).
+private copies of both packages (see :mod:`cosim.build.fmu_builder`).
 """

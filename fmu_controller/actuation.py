@@ -6,7 +6,7 @@ controller gets them from the rotors depends on ``rotor_model``:
 - :class:`StaticThrustActuation` (``rotor_model = 0``, the paper's design): the rotors give their static thrust
   at once, so the controller's inverse thrust table turns each demand into PWM, and the EKF predicts with the
   table's force at that PWM.
-- :class:`RotorSpeedActuation` (``rotor_model = 1``, for the rig's rotors, :mod:`fmu_plant.rotor`): a rotor's
+- :class:`RotorSpeedActuation` (``rotor_model = 1``, for the rig's rotors, :mod:`fmu_plant.model.rotor`): a rotor's
   thrust follows its speed, which lags the PWM by 0.15-1.5 s. Each rotor gets an inner speed loop: the demanded
   thrust becomes a demanded speed w_d (the table's speed at that thrust), and the PWM that makes the rotor
   model's speed approach it at the rate ``bandwidth``,
@@ -30,8 +30,8 @@ rotor's range.
 from __future__ import annotations
 
 from fmu_plant.actuators import saturate
-from fmu_plant.parameters import RotorConstants
-from fmu_plant.rotor import reaction_forces
+from fmu_plant.model.parameters import RotorConstants
+from fmu_plant.model.rotor import reaction_forces
 
 from .thrust_map import ControllerThrustMaps, InverseThrustMap
 

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmu_plant.parameters import (
+from fmu_plant.model.parameters import (
     DEFAULTS,
     MIN_TIME_STEP,
     ROTOR_DEFAULTS,
@@ -30,11 +30,11 @@ from fmu_plant.parameters import (
     RotorConstants,
     TrasParameters,
 )
+from fmu_plant.model.refusals import StepRefused
+from fmu_plant.model.rotor import lag_problems
+from fmu_plant.model.thrust import VENDOR_TABLES
+from fmu_plant.model.tras_model import TrasModel
 from fmu_plant.plant import ROTOR_MODELS
-from fmu_plant.refusal import StepRefused
-from fmu_plant.rotor import lag_problems
-from fmu_plant.thrust import VENDOR_TABLES
-from fmu_plant.tras_model import TrasModel
 
 from .actuation import RotorSpeedActuation, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
@@ -176,7 +176,7 @@ GRID_TOLERANCE = 1e-6
 
 
 def check_sample_count(step_size: float, T_s: float) -> None:
-    """A :class:`~fmu_plant.refusal.StepRefused` naming both values if a communication step of
+    """A :class:`~fmu_plant.model.refusals.StepRefused` naming both values if a communication step of
     ``step_size`` (s) holds more than :data:`MAX_SAMPLES_PER_STEP` samples of ``T_s`` (s). Called before
     any list of sample times is built."""
     samples = step_size / T_s

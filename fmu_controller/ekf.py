@@ -3,7 +3,7 @@
 Extended state x_e = [phi, dphi, psi, dpsi, z_phi, z_psi] in rad, rad/s, rad, rad/s, N.m, N.m; the
 disturbances are integrators (z' = 0, eq. 29) and the encoders measure y = [phi, psi] (eq. 31, ERRATA 6).
 The prediction is the explicit Euler step x + T_s f(x, u) of eq. (33) with the dynamics of
-:class:`fmu_plant.tras_model.TrasModel`, and its transition matrix is Phi = I + T_s df/dx_e from the model's
+:class:`fmu_plant.model.tras_model.TrasModel`, and its transition matrix is Phi = I + T_s df/dx_e from the model's
 analytic Jacobian (ERRATA 7). The correction uses the Joseph form (I - L C) P (I - L C)^T + L R L^T.
 
 Plain Python on floats, written out for the structure (no numpy: each numpy call on a 6x6 matrix costs
@@ -16,7 +16,7 @@ more than its arithmetic, see ``docs/controller-design.md``):
 - Phi is the identity plus T_s in (0, 1) and (2, 3) and two dense rows 1 and 3 (the accelerations), so
   Phi P Phi^T needs two dense rows of Phi P and a few dot products.
 
-``tests/ekf_reference.py`` keeps the dense numpy form of the same equations; a test checks that both agree
+``tests/helpers/ekf_reference.py`` keeps the dense numpy form of the same equations; a test checks that both agree
 to round-off.
 """
 
@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from fmu_plant.tras_model import TrasModel
+from fmu_plant.model.tras_model import TrasModel
 
 STATE_NAMES = ("phi", "dphi", "psi", "dpsi", "z_phi", "z_psi")
 """Names of the extended state's components, in order."""

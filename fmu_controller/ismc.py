@@ -8,7 +8,7 @@ Per axis i in (phi, psi), with e = x - x_d (eq. 17) and the integral I = int_{t_
 
 The thrusts make the model's acceleration equal v_i. The model is affine in the thrusts,
 ddphi = a_phi + l_t cos(psi) F_phi / J_phi(psi) and ddpsi = a_psi + l_m F_psi / J_psi, where a_phi, a_psi
-are the accelerations of :meth:`fmu_plant.tras_model.TrasModel.accelerations` at zero thrust with the
+are the accelerations of :meth:`fmu_plant.model.tras_model.TrasModel.accelerations` at zero thrust with the
 estimated disturbances, so
 
     F_phi = J_phi(psi) (v_phi - a_phi) / (l_t cos psi),   F_psi = J_psi (v_psi - a_psi) / l_m,
@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from fmu_plant.tras_model import TrasModel
+from fmu_plant.model.tras_model import TrasModel
 
 
 class IntegralSlidingMode:

@@ -16,8 +16,8 @@ import math
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from fmu_plant.fmi_slave import DeclaredSlave, Var, input_var, output, param
-from fmu_plant.parameters import RotorConstants, TrasParameters
+from fmu_plant.fmi.slave_base import DeclaredSlave, Var, input_var, output, param
+from fmu_plant.model.parameters import RotorConstants, TrasParameters
 from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.slave import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
 

@@ -7,8 +7,8 @@ its nodes; the EKF's disturbance estimates absorb the difference.
 
 from __future__ import annotations
 
-from fmu_plant.parameters import DEFAULTS
-from fmu_plant.thrust import Interpolant, RotorCharacteristics, RotorTable
+from fmu_plant.model.parameters import DEFAULTS
+from fmu_plant.model.thrust import Interpolant, RotorCharacteristics, RotorTable
 
 
 def resample(table: RotorTable, points: int, u_min: float = DEFAULTS.u_min,
@@ -20,7 +20,7 @@ def resample(table: RotorTable, points: int, u_min: float = DEFAULTS.u_min,
 
 class InverseThrustMap:
     """One rotor's force-to-PWM lookup table, and the table's other maps the controller uses every sample (each
-    an :class:`~fmu_plant.thrust.Interpolant` of this map's own: force (N), PWM (1), speed (rpm))."""
+    an :class:`~fmu_plant.model.thrust.Interpolant` of this map's own: force (N), PWM (1), speed (rpm))."""
 
     __slots__ = ("table", "force_min", "force_max", "force_at_zero", "speed_at_zero", "pwm_for", "speed_at",
                  "speed_for", "pwm_for_speed", "force_at_speed")

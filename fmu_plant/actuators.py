@@ -7,7 +7,7 @@ Static thrust has no stage function (``None``): its states are the constant forc
 
 - :class:`ThrustActuators` (``rotor_model = 0``, the paper's): the states are the thrusts F_phi, F_psi (N), each
   static (F = F_ss(u)) or behind a first-order lag of time constant tau (s): dF/dt = (F_ss(u) - F) / tau.
-- :class:`RotorActuators` (``rotor_model = 1``, the vendor's, :mod:`fmu_plant.rotor`): the states are the rotor
+- :class:`RotorActuators` (``rotor_model = 1``, the vendor's, :mod:`fmu_plant.model.rotor`): the states are the rotor
   speeds omega_tail, omega_main (rpm); the forces are the thrusts F(w) plus the reaction torques' equivalent
   thrusts.
 """
@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .parameters import RotorConstants
-from .rotor import RotorDynamics, reaction_forces
-from .thrust import Interpolant, RotorCharacteristics
+from .model.parameters import RotorConstants
+from .model.rotor import RotorDynamics, reaction_forces
+from .model.thrust import Interpolant, RotorCharacteristics
 
 Stage = Callable[[float, float], tuple[float, float, float, float]]
 

@@ -1,4 +1,4 @@
-"""The TRAS plant without FMI: actuators, RK4 integration of :mod:`fmu_plant.tras_model`, and encoders.
+"""The TRAS plant without FMI: actuators, RK4 integration of :mod:`fmu_plant.model.tras_model`, and encoders.
 
 The plant holds its PWM and disturbance inputs over each call of :meth:`PlantCore.advance` and integrates
 with fixed RK4 substeps no longer than ``max_substep``. The actuators are one of:
@@ -6,7 +6,7 @@ with fixed RK4 substeps no longer than ``max_substep``. The actuators are one of
 - ``rotor_model = 0``, the paper's model: static thrust F_ss(u) from the vendor table, optionally behind a
   first-order lag per rotor (``tau_main``, ``tau_tail``; 0 is static). The rotor speeds are reported as the
   static speeds of the applied PWM.
-- ``rotor_model = 1``, the vendor's model (:mod:`fmu_plant.rotor`): each rotor's speed is a state,
+- ``rotor_model = 1``, the vendor's model (:mod:`fmu_plant.model.rotor`): each rotor's speed is a state,
   dw/dt = K (u - u_ss(w)), the thrust is F(w), and the motors' reaction torques act on both axes.
 
 The work per call is bounded (:data:`MAX_SUBSTEPS`), and a state that stops being finite is refused with
@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from .actuators import RotorActuators, ThrustActuators
-from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
-from .refusal import StepRefused
-from .rotor import lag_problems
-from .thrust import VENDOR_TABLES, RotorCharacteristics
-from .tras_model import TrasModel
+from .model.parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
+from .model.refusals import StepRefused
+from .model.rotor import lag_problems
+from .model.thrust import VENDOR_TABLES, RotorCharacteristics
+from .model.tras_model import TrasModel
 
 RK4_STEPS_PER_LAG = 2.5
 """How long an RK4 substep may be against the fastest rotor lag (RK4 is stable up to 2.78 lags)."""

@@ -6,8 +6,8 @@ import dataclasses
 
 from pythonfmu import DefaultExperiment
 
-from .fmi_slave import DeclaredSlave, Var, input_var, output, param
-from .parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
+from .fmi.slave_base import DeclaredSlave, Var, input_var, output, param
+from .model.parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
@@ -42,7 +42,7 @@ ROTOR_PARAMETERS: tuple[Var, ...] = (
     param("k_react_tail", _R.k_react_tail, "Tail motor reaction torque on the pitch, k_react_tail u_tail, with "
           "rotor_model = 1", "N.m"),
 )
-"""The vendor's rotor model (fmu_plant/rotor.py); the controller declares the same names as its nominal model."""
+"""The vendor's rotor model (fmu_plant/model/rotor.py); the controller declares the same names as its nominal model."""
 
 _STATE_DEPENDENCIES = ("phi_0", "dphi_0", "psi_0", "dpsi_0")
 

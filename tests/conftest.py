@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from cosim.build.fmu_builder import CONTROLLER, PLANT, build_fmu
 from cosim.cli import main
-from cosim.fmu_build import CONTROLLER, PLANT, build_fmu
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 """The read-only reference material beside the project (absent in a user's clone)."""

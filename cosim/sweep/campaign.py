@@ -1,6 +1,6 @@
 """Campaign files: what to vary around a base scenario, how many runs, and the master seed.
 
-Layout (``cosim/campaigns/robust-200.toml`` is a complete example)::
+Layout (``cosim/sweep/campaigns/robust-200.toml`` is a complete example)::
 
     name = "robust-200"                 # defaults to the file's stem; letters, digits, '_', '.', '-' only
     description = "..."
@@ -36,12 +36,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..config_errors import ConfigError, finite_number, safe_name
-from ..scenario import Scenario, load_scenario, parse_scenario, read_named_toml
-from ..system import Endpoint
-from .scenario_toml import scenario_data
+from ..common.errors import ConfigError, finite_number, safe_name
+from ..system.description import Endpoint
+from ..system.scenario import Scenario, load_scenario, parse_scenario, read_named_toml
+from ..system.scenario_writer import scenario_data
 
-CAMPAIGN_DIR = Path(__file__).resolve().parent.parent / "campaigns"
+CAMPAIGN_DIR = Path(__file__).resolve().parent / "campaigns"
 NOISE_COMPONENT = "plant"
 NOISE_PARAMETERS = ("noise_std_phi", "noise_std_psi")
 NOISE_SEED = "noise_seed"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..master import CosimError
+from ..run.master import CosimError
 
 
 class SweepError(CosimError):

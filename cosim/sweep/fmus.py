@@ -12,12 +12,12 @@ from typing import Any
 
 from fmpy import read_model_description
 
-from ..archive import check_archive
-from ..config_errors import ConfigError
-from ..fmi_values import FmiValueError, fmi_value
-from ..master import CosimError
-from ..paths import artifacts_dir
-from ..system import SYSTEM_FILE, Endpoint, SystemDescription, load_system
+from ..common.archive import check_archive
+from ..common.errors import ConfigError
+from ..common.fmi_values import FmiValueError, fmi_value
+from ..common.paths import artifacts_dir
+from ..run.master import CosimError
+from ..system.description import SYSTEM_FILE, Endpoint, SystemDescription, load_system
 from .campaign import Campaign
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..metrics import PAPER_CLAIMS, SETTLE_SECONDS, not_applicable_reason
+from ..analysis.metrics import PAPER_CLAIMS, SETTLE_SECONDS, not_applicable_reason
 from .campaign import Campaign
 from .runner import recipe
 from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows

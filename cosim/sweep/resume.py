@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..config_errors import ConfigError
+from ..common.errors import ConfigError
 from .campaign import Campaign
 from .errors import SweepError
 

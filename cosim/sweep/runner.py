@@ -20,13 +20,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from ..system.scenario_writer import scenario_toml
 from .campaign import Campaign
 from .engines import make_engine
 from .errors import RunLost
 from .fmus import FmuSet, load_fmus
 from .resume import check_manifest
 from .sampling import nominal_values, sample_run
-from .scenario_toml import scenario_toml
 from .table import TABLE_NAME, ResultsTable, table_columns
 from .worker import RunTask, failed_row
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Scenario, Signal
-from ..system import Endpoint
+from ..system.description import Endpoint
+from ..system.scenario import Scenario, Signal
 from .campaign import NOISE_COMPONENT, NOISE_PARAMETERS, NOISE_SEED, Campaign, Quantity
 
 NOISE_SEED_LIMIT = 2**31 - 1

@@ -1,8 +1,8 @@
 """The results table ``results.csv``: one row per finished run, appended and synced to disk as it comes.
 
 Columns: ``index``, ``status`` (ok or failed), ``reason``, the campaign's drawn values, the metrics of
-:mod:`cosim.metrics` (rad, PWM units, s), one ``claim_*`` column per paper claim (empty where the claim does not
-apply: its metric, NaN, had no samples), ``meets_claims`` (every claim that applies holds) and the run's
+:mod:`cosim.analysis.metrics` (rad, PWM units, s), one ``claim_*`` column per paper claim (empty where the claim
+does not apply: its metric, NaN, had no samples), ``meets_claims`` (every claim that applies holds) and the run's
 wall time ``seconds``. Floats are written with ``repr``, so they read back as the same doubles; a failed
 run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening.
 """
@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..metrics import PAPER_CLAIMS
+from ..analysis.metrics import PAPER_CLAIMS
 from .errors import SweepError
 
 try:

@@ -1,6 +1,6 @@
 """One campaign run in a worker process: the scenario file's text in, a results-table row out.
 
-Each worker thread keeps one :class:`~cosim.master.Cosimulation` and reuses it across runs with
+Each worker thread keeps one :class:`~cosim.run.master.Cosimulation` and reuses it across runs with
 ``fmi2Reset`` (``REUSE``): measured faster than instantiating the FMUs for every run (docs/sweeps.md), and
 it does not grow the process. A run that fails drops its instance; the next run instantiates afresh.
 """
@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from ..config_errors import ConfigError
-from ..master import CosimError, Cosimulation
-from ..metrics import claim_results, meets_claims, tracking_metrics
-from ..scenario import parse_scenario
+from ..analysis.metrics import claim_results, meets_claims, tracking_metrics
+from ..common.errors import ConfigError
+from ..run.master import CosimError, Cosimulation
+from ..system.scenario import parse_scenario
 from .fmus import FmuBundle, materialize
 
 REUSE = True

@@ -1,0 +1,189 @@
+"""Build the two FMUs with pythonfmu, then complete and normalise what pythonfmu writes.
+
+pythonfmu 0.7.0 writes no units, ranges, InitialUnknowns or dependencies, a random GUID and a time stamp.
+The build adds the missing ModelDescription parts from each slave's ``VARIABLES`` table, derives the GUID
+from the FMU's content, and writes the archive with sorted entries and fixed time stamps, so the same
+sources give byte-identical FMUs.
+
+Each FMU's ``resources`` holds its entry script (a module name unique to the FMU), ``private_import.py``
+and its own copy of the packages it needs; the entry script imports them privately, so two FMUs in one
+interpreter never share a module (see ``cosim/build/entry/private_import.py``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import shutil
+import sys
+import tempfile
+import uuid
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from pythonfmu import FmuBuilder
+
+from ..common.archive import read_zip, reproducible_zip
+from .front_builder import add_front
+from ..common.paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, build_dir
+from .units import UNIT_EXPONENTS
+
+ENTRY_DIR = Path(__file__).resolve().parent / "entry"
+GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
+
+
+@dataclass(frozen=True)
+class FmuRecipe:
+    """What goes into one FMU."""
+
+    file_name: str
+    entry_script: str
+    packages: tuple[str, ...]
+    slave_class: str
+    requirements: tuple[str, ...]
+
+    def slave(self) -> type:
+        """The slave class (from the installed sources) whose ``VARIABLES`` describe the FMU."""
+        module, _, name = self.slave_class.rpartition(".")
+        return getattr(importlib.import_module(module), name)
+
+
+PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave", ())
+CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
+                       "fmu_controller.slave.ControllerSlave", ())
+RECIPES = (PLANT, CONTROLLER)
+
+
+def build_all(dest: Path | None = None) -> list[Path]:
+    """Build both FMUs into ``dest`` (default: :func:`cosim.common.paths.build_dir`, never the installed package),
+    then the closed loop's SSP archive from them (:mod:`cosim.build.ssp`); return the FMUs' and the archive's paths."""
+    from .ssp import write_ssp
+
+    dest = build_dir() if dest is None else Path(dest)
+    fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
+    return [*fmus, write_ssp(dest)]
+
+
+def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
+    """Build one FMU into the folder ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="tras_fmu_stage_") as stage_dir:
+        stage = Path(stage_dir)
+        script, project_files = _stage(recipe, stage)
+        raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
+        files = read_zip(raw)
+    variables = recipe.slave().VARIABLES
+    files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
+    files = add_front(files)
+    target = dest / recipe.file_name
+    target.write_bytes(_content_addressed(files))
+    return target
+
+
+def _stage(recipe: FmuRecipe, stage: Path) -> tuple[Path, list[Path]]:
+    """Lay out the FMU's resources as they will be in the FMU: entry script, loader, packages."""
+    script = stage / recipe.entry_script
+    shutil.copyfile(ENTRY_DIR / recipe.entry_script, script)
+    project_files = [stage / "private_import.py", stage / "requirements.txt"]
+    shutil.copyfile(ENTRY_DIR / "private_import.py", project_files[0])
+    requirements = "".join(f"{line}\n" for line in recipe.requirements)
+    project_files[1].write_text("# Python packages this FMU needs beside the standard library\n" + requirements)
+    for package in recipe.packages:
+        source = Path(importlib.import_module(package).__file__).parent
+        target = stage / package
+        shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        project_files.append(target)
+    return script, project_files
+
+
+def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: FmuRecipe) -> Path:
+    """Run pythonfmu's builder and undo what it leaves in this interpreter (sys.path, sys.modules)."""
+    saved_path = list(sys.path)
+    module = script.stem
+    try:
+        return FmuBuilder.build_FMU(
+            script, dest=out, project_files=project_files,
+            canHandleVariableCommunicationStepSize=True,  # both FMUs take any step size
+            canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+        )
+    finally:
+        sys.path[:] = saved_path
+        sys.modules.pop(module, None)
+
+
+def _format_number(value: float | int) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def complete_model_description(xml: bytes, variables: Iterable) -> bytes:
+    """Add units, ranges, InitialUnknowns and dependencies from ``variables``; drop the time stamp."""
+    specs = {v.name: v for v in variables}
+    root = ET.fromstring(xml)
+    root.attrib.pop("generationDateAndTime", None)
+    root.set("guid", GUID_PLACEHOLDER)
+    root.set("generationTool", root.get("generationTool", "PythonFMU") + " with tras-cosim")
+    cosim = root.find("CoSimulation")
+    cosim.set("canInterpolateInputs", "false")
+    cosim.set("maxOutputDerivativeOrder", "0")
+
+    scalars = root.find("ModelVariables").findall("ScalarVariable")
+    index = {sv.get("name"): i + 1 for i, sv in enumerate(scalars)}
+    if set(index) != set(specs):
+        raise ValueError(f"pythonfmu wrote other variables than declared: {sorted(set(index) ^ set(specs))}")
+    used_units = set()
+    for sv in scalars:
+        spec = specs[sv.get("name")]
+        typed = sv[0]
+        if spec.unit is not None:
+            typed.set("unit", spec.unit)
+            used_units.add(spec.unit)
+        for attr in ("min", "max"):
+            if getattr(spec, attr) is not None:
+                typed.set(attr, _format_number(getattr(spec, attr)))
+        if "start" in typed.attrib and spec.type_name == "Real":
+            typed.set("start", _format_number(float(spec.start)))
+
+    units = ET.Element("UnitDefinitions")
+    for name in sorted(used_units):
+        unit = ET.SubElement(units, "Unit", name=name)
+        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNIT_EXPONENTS[name].items()})
+    root.insert(list(root).index(cosim) + 1, units)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    outputs = ET.SubElement(structure, "Outputs")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for sv in scalars:
+        spec = specs[sv.get("name")]
+        if spec.causality != "output":
+            continue
+        deps = " ".join(str(i) for i in sorted(index[name] for name in spec.dependencies))
+        ET.SubElement(outputs, "Unknown", index=str(index[spec.name]), dependencies=deps)
+        init_deps = " ".join(str(i) for i in sorted(index[name] for name in spec.initial_dependencies))
+        ET.SubElement(initial, "Unknown", index=str(index[spec.name]), dependencies=init_deps)
+
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+GUID_RESOURCE = "resources/fmu_guid.txt"
+"""The GUID again, for the C front's check of fmuGUID: hosts need not extract modelDescription.xml (fmpy's
+simulate_fmu extracts only the binaries and resources), and a GUID derived from the binary cannot be compiled
+into it."""
+
+
+def _content_addressed(files: dict[str, bytes]) -> bytes:
+    """The FMU archive with a GUID derived from its content (:data:`GUID_RESOURCE` aside) and fixed, sorted
+    zip entries."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + files[name] + b"\0")
+    guid = "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
+    files = dict(files)
+    files["modelDescription.xml"] = files["modelDescription.xml"].replace(
+        f'guid="{GUID_PLACEHOLDER}"'.encode(), f'guid="{guid}"'.encode(), 1)
+    files[GUID_RESOURCE] = guid.encode()
+    return reproducible_zip(files, executable=lambda name: name.startswith("binaries/"))

@@ -1,0 +1,239 @@
+"""The closed loop as an SSP 1.0 archive (``TrasClosedLoop.ssp``) for libcosim, ECOS and other SSP tools.
+
+Everything comes from the sources the fmpy master uses: components and connections from the system
+description (``cosim/system/system.toml``), the experiment and the start values from a scenario (``paper``),
+and connector types, kinds and units from the FMUs' own modelDescription. The archive holds:
+
+- ``SystemStructure.ssd``: both components (``resources/<fmu>``), a connector for every input, output
+  and parameter (SSP kind = FMI causality, with the FMI type and unit), every connection, the units
+  (SI base-unit exponents, as in the FMUs), and a DefaultExperiment whose ``com.opensimulationplatform``
+  annotation asks libcosim for its fixed-step algorithm at the scenario's step;
+- ``resources/<scenario>.ssv``: the scenario's start values, a parameter set named after the scenario,
+  bound to the component they belong to (``<scenario>.<component>.ssv`` when several components have
+  start values), so ``ecos --parameterSet paper`` and libcosim (which applies the first set) use them;
+- ``resources/<fmu>``: the FMUs themselves.
+
+The XML is built from pyssp-standard's element classes; the document root is assembled here because
+pyssp-standard 0.9.1 writes ``DefaultExperiment`` before ``Units`` (invalid against the schema), stamps
+the time of import into files, and zips in file-system order. Namespace prefixes are exactly ``ssd``,
+``ssc``, ``ssv`` and ``osp``, declared on the root: libcosim and ECOS match element names with those
+prefixes literally. The archive is reproducible: sorted entries and fixed time stamps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fmpy import read_model_description
+from lxml import etree
+from pyssp_standard.common_content_ssc import Annotation, TypeBoolean, TypeInteger, TypeReal, TypeString
+from pyssp_standard.parameter_types import ParameterType
+from pyssp_standard.ssd import Component, Connection, Connector, DefaultExperiment, ParameterBinding, System
+from pyssp_standard.ssv import SSVElem
+from pyssp_standard.standard import ModelicaStandard
+from pyssp_standard.unit import BaseUnit, Unit, Units
+
+from ..common.archive import open_archive, reproducible_zip
+from ..common.errors import ConfigError
+from ..common.paths import artifacts_dir
+from ..system.scenario import Scenario, load_scenario
+from ..system.scenario_check import check_scenario
+from ..system.description import SystemDescription, load_system
+
+SSP_NAME = "TrasClosedLoop.ssp"
+SSD_NAME = "SystemStructure.ssd"
+OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+NAMESPACES = {"ssd": ModelicaStandard.namespaces["ssd"], "ssc": ModelicaStandard.namespaces["ssc"],
+              "ssv": ModelicaStandard.namespaces["ssv"], "osp": OSP_NS}
+FMU_COMPONENT_TYPE = "application/x-fmu-sharedlibrary"
+CONNECTOR_KINDS = ("parameter", "calculatedParameter", "input", "output")
+"""FMI causalities that become connectors; the SSP kind has the same name."""
+_BASE_UNIT_KEYS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+_CONNECTOR_TYPES = {"Real": lambda v: TypeReal(v.unit), "Integer": lambda v: TypeInteger(),
+                    "Boolean": lambda v: TypeBoolean(), "String": lambda v: TypeString()}
+
+
+@dataclass(frozen=True)
+class SspExperiment:
+    """What an SSP archive asks a tool to run: times in s, its parameter sets' names, their values."""
+
+    start_time: float
+    stop_time: float
+    step_size: float
+    parameter_sets: tuple[str, ...]
+    start_values: dict[str, dict[str, Any]]
+    """By component, then by FMU variable name, typed as in the SSV (float, int, bool, str)."""
+
+    def steps(self, stop_time: float | None = None) -> int:
+        """Communication steps from the start to ``stop_time`` (s; default: the archive's stop time)."""
+        stop = self.stop_time if stop_time is None else stop_time
+        return round((stop - self.start_time) / self.step_size)
+
+
+def write_ssp(fmu_dir: Path | None = None, dest: Path | None = None, system: SystemDescription | None = None,
+              scenario: Scenario | None = None) -> Path:
+    """Write ``TrasClosedLoop.ssp`` into ``dest`` (default: ``fmu_dir``) from the FMUs in ``fmu_dir``
+    (default: the artifacts folder), the system description and a scenario (default: ``paper``)."""
+    fmu_dir = artifacts_dir() if fmu_dir is None else Path(fmu_dir)
+    system = load_system() if system is None else system
+    scenario = load_scenario("paper") if scenario is None else scenario
+    files = ssp_files(fmu_dir, system, scenario)
+    target = (fmu_dir if dest is None else Path(dest)) / SSP_NAME
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(reproducible_zip(files))
+    return target
+
+
+def read_experiment(ssp: Path) -> SspExperiment:
+    """The DefaultExperiment, the fixed step of its ``osp:FixedStepAlgorithm`` and the parameter sets
+    bound to components (the only bindings this module writes)."""
+    names, values = set(), {}
+    with open_archive(ssp) as archive:
+        root = etree.fromstring(archive.read(SSD_NAME))
+        experiment = root.find("ssd:DefaultExperiment", NAMESPACES)
+        algorithm = experiment.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NAMESPACES)
+        for component in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NAMESPACES):
+            for binding in component.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", NAMESPACES):
+                parameter_set = etree.fromstring(archive.read(binding.get("source")))
+                names.add(parameter_set.get("name"))
+                for parameter in parameter_set.iterfind("ssv:Parameters/ssv:Parameter", NAMESPACES):
+                    typed = parameter[0]
+                    values.setdefault(component.get("name"), {})[parameter.get("name")] = _parse_value(
+                        etree.QName(typed).localname, typed.get("value"))
+    return SspExperiment(float(experiment.get("startTime", "0")), float(experiment.get("stopTime")),
+                         float(algorithm.get("baseStepSize")), tuple(sorted(names)), values)
+
+
+def ssp_files(fmu_dir: Path, system: SystemDescription, scenario: Scenario) -> dict[str, bytes]:
+    """The archive's entries by name: the SSD, one SSV per component with start values, the FMUs."""
+    if scenario.signals:
+        raise ConfigError(f"scenario {scenario.name}: an SSP parameter set cannot carry signals; "
+                          "only start values are exported")
+    models = {}
+    for component in system.components:
+        path = fmu_dir / component.fmu
+        if not path.is_file():
+            raise ConfigError(f"{component.name}: {path} does not exist (run 'tras-cosim build' first)")
+        models[component.name] = read_model_description(str(path))
+    check_scenario(scenario, {name: {v.name: v for v in md.modelVariables} for name, md in models.items()})
+    bound = [c.name for c in system.components if scenario.start_values.get(c.name)]
+    ssv_names = {name: f"resources/{scenario.name}.ssv" if len(bound) == 1
+                 else f"resources/{scenario.name}.{name}.ssv" for name in bound}
+    files = {SSD_NAME: system_structure(system, scenario, models, ssv_names)}
+    for name, entry in ssv_names.items():
+        files[entry] = parameter_set(scenario.name, scenario.start_values[name], models[name])
+    for component in system.components:
+        files[f"resources/{component.fmu}"] = (fmu_dir / component.fmu).read_bytes()
+    return files
+
+
+def system_structure(system: SystemDescription, scenario: Scenario, models: dict[str, Any],
+                     ssv_names: dict[str, str]) -> bytes:
+    """``SystemStructure.ssd`` for ``system``, with ``models`` (fmpy model descriptions by component)."""
+    ssd_system = System(name=system.name)
+    units = Units()
+    for component in system.components:
+        md = models[component.name]
+        element = Component()
+        element.name, element.component_type = component.name, FMU_COMPONENT_TYPE
+        element.source = f"resources/{component.fmu}"
+        variables = [v for v in md.modelVariables if v.causality in CONNECTOR_KINDS]
+        element.connectors = [Connector(name=v.name, kind=v.causality, type_=_CONNECTOR_TYPES[v.type](v))
+                              for v in variables]
+        if component.name in ssv_names:
+            element.parameter_bindings = [ParameterBinding(source=ssv_names[component.name])]
+        ssd_system.elements.append(element)
+        for unit in _units(md, {v.unit for v in variables if v.type == "Real" and v.unit}):
+            units.add_unit(unit)
+    for connection in system.connections:
+        for end in (connection.source, connection.target):
+            if end.variable not in {v.name for v in models[end.component].modelVariables}:
+                raise ConfigError(f"connection {connection.source} -> {connection.target}: "
+                                  f"{end.component} has no variable {end.variable!r}")
+        ssd_system.connections.append(Connection(
+            start_element=connection.source.component, start_connector=connection.source.variable,
+            end_element=connection.target.component, end_connector=connection.target.variable))
+
+    experiment = DefaultExperiment()
+    experiment.start_time, experiment.stop_time = scenario.start_time, scenario.stop_time
+    annotation = Annotation("com.opensimulationplatform")
+    algorithm = etree.Element(etree.QName(OSP_NS, "Algorithm"))
+    etree.SubElement(algorithm, etree.QName(OSP_NS, "FixedStepAlgorithm"), baseStepSize=repr(scenario.step_size))
+    annotation.add_element(algorithm)
+    experiment.annotations.add_annotation(annotation)
+
+    root = etree.Element(etree.QName(NAMESPACES["ssd"], "SystemStructureDescription"),
+                      nsmap={k: NAMESPACES[k] for k in ("ssd", "ssc", "osp")},
+                      attrib={"version": "1.0", "name": system.name, "generationTool": "tras-cosim"})
+    system_element = ssd_system.as_element()
+    if system.description:
+        system_element.set("description", system.description)
+    root.extend([system_element, units.element(parent_type="ssd"), experiment.as_element()])
+    return _serialise(root)
+
+
+def parameter_set(name: str, values: dict[str, Any], md: Any) -> bytes:
+    """An SSV parameter set ``name`` with ``values`` (by FMU variable name, checked by
+    :func:`cosim.system.scenario_check.check_scenario`) typed and united as in ``md``."""
+    variables = {v.name: v for v in md.modelVariables}
+    parameters = []
+    units = Units()
+    for variable_name, value in values.items():
+        variable = variables[variable_name]
+        attributes = {"value": _format_value(variable.type, value)}
+        if variable.type == "Real" and variable.unit:
+            attributes["unit"] = variable.unit
+        typed = ParameterType(variable.type, attributes)
+        typed.parameter = {k: v for k, v in typed.parameter.items() if v is not None}
+        parameters.append({"name": variable_name, "type_name": variable.type, "type_value": typed})
+        for unit in _units(md, {variable.unit} if "unit" in attributes else set()):
+            units.add_unit(unit)
+    ssv = SSVElem(name=name, version="1.0", parameters=parameters, units=units)
+    return _serialise(ssv.to_xml())
+
+
+def _units(md: Any, names: Iterable[str]) -> list[Unit]:
+    """The SSP units ``names`` as the model description defines them (SI base-unit exponents)."""
+    defined = {u.name: u for u in md.unitDefinitions}
+    units = []
+    for name in sorted(names):
+        if name not in defined:
+            raise ConfigError(f"{md.modelName}: unit {name!r} has no UnitDefinition")
+        base = defined[name].baseUnit
+        exponents = {k: getattr(base, k) for k in _BASE_UNIT_KEYS if base is not None and getattr(base, k)}
+        if base is not None and base.factor != 1.0:
+            exponents["factor"] = base.factor
+        if base is not None and base.offset != 0.0:
+            exponents["offset"] = base.offset
+        units.append(Unit(name, base_unit=BaseUnit(exponents)))
+    return units
+
+
+def _format_value(type_name: str, value: Any) -> str:
+    """An SSV value attribute: doubles at full precision (repr), xs:boolean as true/false."""
+    if type_name == "Real":
+        return repr(float(value))
+    if type_name == "Integer":
+        return str(int(value))
+    if type_name == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
+def _parse_value(type_name: str, text: str) -> Any:
+    """An SSV value attribute back as Python (the inverse of :func:`_format_value`)."""
+    if type_name == "Real":
+        return float(text)
+    if type_name == "Integer":
+        return int(text)
+    if type_name == "Boolean":
+        return text.strip() in ("true", "1")
+    return text
+
+
+def _serialise(root: etree._Element) -> bytes:
+    etree.cleanup_namespaces(root, top_nsmap={p: NAMESPACES[p] for p in (root.nsmap or {})})
+    return etree.tostring(root, pretty_print=True, encoding="UTF-8", xml_declaration=True)

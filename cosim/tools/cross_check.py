@@ -1,0 +1,105 @@
+"""FMI cross-check material for both FMUs, in the layout of the FMI Cross-Check Rules 4.1 (section 9.1).
+
+For each FMU, ``fmus/2.0/cs/linux64/tras-cosim/<version>/<Model>/`` holds:
+
+- ``<Model>.fmu``: the FMU;
+- ``<Model>_in.csv``: every input, sampled every :data:`INTERVAL` from the paper scenario's closed loop
+  (fmpy master, Jacobi coupling, so the input at step k is the other component's output at step k);
+  inputs nothing feeds keep their start value. Importers interpolate linearly between the samples;
+- ``<Model>_ref.csv``: the reference result, at most 10 outputs every :data:`INTERVAL`, computed by
+  fmpy's ``simulate_fmu`` alone on the FMU with its default parameters, the inputs read back from
+  ``_in.csv``, and a communication step of ``StepSize``;
+- ``<Model>_ref.opt``: StartTime, StopTime, StepSize, RelTol and OutputIntervalLength.
+
+CSV files follow the rules' Appendix B (``fmpy.util.write_csv``); each stays below 1 MB.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from fmpy.util import read_csv, write_csv
+
+from ..common.paths import artifacts_dir, build_dir
+from ..run.master import run_scenario
+from ..system.description import SystemDescription, load_system
+from ..system.scenario import Scenario, load_scenario
+
+TOOL_NAME = "tras-cosim"
+PLATFORM = "linux64"
+INTERVAL = 0.02
+"""Sampling of the inputs and of the reference result (s)."""
+REL_TOL = 1e-4
+REFERENCE_OUTPUTS = {
+    "TrasPlant": ("phi", "dphi", "psi", "dpsi", "phi_m", "psi_m", "F_phi", "F_psi"),
+    "TrasController": ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "phi_hat", "psi_hat", "s_phi", "s_psi",
+                       "phi_ref", "psi_ref"),
+}
+"""The outputs each reference result holds (the rules recommend at most 10)."""
+
+
+def default_root() -> Path:
+    """``cross-check`` in the build folder (:func:`cosim.common.paths.build_dir`, the checkout's ``artifacts/``
+    there), the repository root the material is laid out in."""
+    return build_dir() / "cross-check"
+
+
+def model_dir(root: Path, model_name: str) -> Path:
+    """``<root>/fmus/2.0/cs/linux64/tras-cosim/<version>/<model_name>``."""
+    version = importlib.metadata.version("tras-cosim")
+    return Path(root) / "fmus" / "2.0" / "cs" / PLATFORM / TOOL_NAME / version / model_name
+
+
+def write_cross_check(root: Path | None = None, fmu_dir: Path | None = None, scenario: Scenario | None = None,
+                      system: SystemDescription | None = None) -> list[Path]:
+    """Write the material for every component's FMU under ``root``; return the model folders."""
+    root = default_root() if root is None else Path(root)
+    fmu_dir = artifacts_dir() if fmu_dir is None else Path(fmu_dir)
+    system = load_system() if system is None else system
+    scenario = replace(load_scenario("paper") if scenario is None else scenario, coupling="jacobi")
+    loop = run_scenario(scenario, fmu_dir=fmu_dir)
+    every = round(INTERVAL / scenario.step_size)
+    rows = np.arange(0, loop.steps + 1, every)
+    folders = []
+    for component in system.components:
+        fmu = fmu_dir / component.fmu
+        md = read_model_description(str(fmu))
+        folder = model_dir(root, md.modelName)
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(fmu, folder / f"{md.modelName}.fmu")
+        inputs = _inputs(md, component.name, system, scenario, loop.column("time")[rows],
+                         lambda name: loop.column(name)[rows])
+        in_csv = folder / f"{md.modelName}_in.csv"
+        write_csv(in_csv, inputs)
+        outputs = list(REFERENCE_OUTPUTS[md.modelName])
+        result = simulate_fmu(str(fmu), start_time=scenario.start_time, stop_time=scenario.stop_time,
+                              output_interval=scenario.step_size, input=read_csv(in_csv), output=outputs)
+        write_csv(folder / f"{md.modelName}_ref.csv", result[::every])
+        (folder / f"{md.modelName}_ref.opt").write_text(
+            f"StartTime, {scenario.start_time!r}\nStopTime, {scenario.stop_time!r}\nStepSize, {scenario.step_size!r}\n"
+            f"RelTol, {REL_TOL!r}\nOutputIntervalLength, {INTERVAL!r}\n")
+        folders.append(folder)
+    return folders
+
+
+def _inputs(md, component: str, system: SystemDescription, scenario: Scenario, times: np.ndarray,
+            column) -> np.ndarray:
+    """Every input of ``md`` at ``times``: its connection's source, else a scenario signal or its start."""
+    sources = {c.target.variable: str(c.source) for c in system.inputs_of(component)}
+    signals = {s.target.variable: s for s in scenario.signals if s.target.component == component}
+    names = [v.name for v in md.modelVariables if v.causality == "input"]
+    table = np.zeros(len(times), dtype=[("time", np.float64)] + [(name, np.float64) for name in names])
+    table["time"] = times
+    for variable in (v for v in md.modelVariables if v.causality == "input"):
+        if variable.name in sources:
+            table[variable.name] = column(sources[variable.name])
+        elif variable.name in signals:
+            table[variable.name] = [signals[variable.name].value_at(t) for t in times]
+        else:
+            table[variable.name] = float(variable.start)
+    return table

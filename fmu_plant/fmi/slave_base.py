@@ -1,0 +1,453 @@
+"""A pythonfmu slave declared from a table of variables, with FMI error handling and full state.
+
+Both FMUs derive from :class:`DeclaredSlave`. Each declares its variables once, in ``VARIABLES``; the
+slave registers them with pythonfmu, and the build (:mod:`cosim.build.fmu_builder`) writes the same table's units,
+ranges, descriptions and dependencies into ``modelDescription.xml``.
+
+Error policy. pythonfmu turns an uncaught Python exception into fmi2Fatal, which is too strong for bad
+input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing here raises into pythonfmu:
+
+- a bad parameter is reported at ``exitInitializationMode`` with an fmi2Error log message naming the
+  variable and the value (the FMU's C front, ``cosim/build/front/``, turns it into an fmi2Error return), and
+  every later ``fmi2DoStep`` returns fmi2Discard with the same message; a parameter outside the
+  ``min``/``max`` that ``VARIABLES`` declares (and the modelDescription states) is one of them;
+- a non-finite input or a bad step size makes that ``fmi2DoStep`` return fmi2Discard, with an fmi2Error
+  log message naming the variable and the value; so does a step that would exceed the core's work limit
+  (:class:`~fmu_plant.model.refusals.StepRefused`, naming the value and the limit);
+- a step whose outputs are not finite (the model diverged) returns fmi2Discard naming the output and the
+  time, and keeps the outputs of the last good step; a message about a divergence says "diverged" (the
+  master reports such a stop as a divergence);
+- any other failure inside a step is logged with its reason and also returns fmi2Discard.
+
+Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
+references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
+``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
+core and one slice copy, and reading every output is one list copy. Under the FMU's C front, a step's inputs
+and outputs pass through a buffer the front shares (:class:`SharedValues`), so that a co-simulation step makes one
+Python call, doStep, instead of three.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass
+from operator import attrgetter, itemgetter
+from typing import Any, ClassVar
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+from ..model.refusals import StepRefused
+
+
+@dataclass(frozen=True)
+class Var:
+    """One FMI scalar variable.
+
+    ``initial_dependencies`` lists the inputs and parameters an output is computed from during
+    initialisation (ModelStructure/InitialUnknowns); ``dependencies`` lists the inputs an output depends
+    on directly at a communication point (ModelStructure/Outputs), empty for outputs computed in doStep.
+    """
+
+    name: str
+    causality: str
+    variability: str
+    start: float | int | bool
+    description: str
+    unit: str | None = None
+    min: float | None = None
+    max: float | None = None
+    dependencies: tuple[str, ...] = ()
+    initial_dependencies: tuple[str, ...] = ()
+
+    @property
+    def type_name(self) -> str:
+        """FMI type: Real, Integer or Boolean, from the start value's Python type."""
+        if isinstance(self.start, bool):
+            return "Boolean"
+        return "Integer" if isinstance(self.start, int) else "Real"
+
+    @property
+    def initial(self) -> str | None:
+        """FMI 'initial' attribute: exact for parameters, calculated for outputs, none for inputs."""
+        return {"parameter": "exact", "output": "calculated"}.get(self.causality)
+
+
+def param(name: str, start: float | int | bool, description: str, unit: str | None = None,
+          min: float | None = None, max: float | None = None, variability: str = "fixed") -> Var:
+    """A parameter, fixed after initialisation unless ``variability='tunable'``."""
+    return Var(name, "parameter", variability, start, description, unit, min, max)
+
+
+def input_var(name: str, start: float, description: str, unit: str | None,
+              min: float | None = None, max: float | None = None) -> Var:
+    """A continuous Real input."""
+    return Var(name, "input", "continuous", start, description, unit, min, max)
+
+
+def output(name: str, description: str, unit: str | None, initial_dependencies: tuple[str, ...],
+           variability: str = "continuous") -> Var:
+    """An output computed in doStep, so with no direct dependency on the inputs."""
+    return Var(name, "output", variability, 0.0, description, unit, None, None, (), initial_dependencies)
+
+
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output}
+_VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
+                "discrete": Fmi2Variability.discrete, "continuous": Fmi2Variability.continuous}
+_INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
+
+
+class SlaveFailure(StepRefused):
+    """A problem that the slave reports with fmi2Discard and a logged reason, not with fmi2Fatal."""
+
+
+def _tuple_getter(getter: type, names: tuple[str, ...]) -> Any:
+    """``getter(*names)`` that returns a tuple even for a single name (attrgetter/itemgetter do not)."""
+    if len(names) == 1:
+        single = getter(names[0])
+        return lambda obj: (single(obj),)
+    return getter(*names)
+
+
+class _Accessors:
+    """How to read and write each list of Real value references a host has used, worked out once.
+
+    :meth:`getter` and :meth:`input_names` return None for a list with a reference that is not a Real of the
+    slave, so that the caller can let pythonfmu raise its own error. At most :attr:`LIMIT` lists are kept.
+    """
+
+    LIMIT = 256
+
+    def __init__(self, variables: tuple[Var, ...], outputs: tuple[str, ...]) -> None:
+        self.real_names = tuple(v.name if v.type_name == "Real" else None for v in variables)
+        self.inputs = frozenset(v.name for v in variables if v.causality == "input")
+        self.output_index = {name: i for i, name in enumerate(outputs)}
+        self.getters: dict[tuple[int, ...], Any] = {}
+        self.input_setters: dict[tuple[int, ...], tuple[str, ...] | None] = {}
+
+    def _names(self, vrs: tuple[int, ...]) -> tuple[str, ...] | None:
+        names = self.real_names
+        found = tuple(names[vr] if 0 <= vr < len(names) else None for vr in vrs)
+        return None if None in found or not found else found
+
+    def _new_getter(self, names: tuple[str, ...]) -> Any:
+        index = self.output_index
+        if all(name in index for name in names):
+            positions = tuple(index[name] for name in names)
+            if positions == tuple(range(len(index))):
+                return lambda slave: slave._published[:]  # every output, in order: what the master reads
+            pick = _tuple_getter(itemgetter, positions)
+            return lambda slave: list(pick(slave._published))
+        if not any(name in index for name in names):
+            pick = _tuple_getter(itemgetter, names)
+            return lambda slave: list(pick(slave.__dict__))
+        read = _tuple_getter(attrgetter, names)
+        return lambda slave: list(read(slave))
+
+    def getter(self, vrs: tuple[int, ...]) -> Any:
+        """A function of the slave giving the values of ``vrs`` as a new list, or None."""
+        getter = self.getters.get(vrs)
+        if getter is None:
+            names = self._names(vrs)
+            if names is None:
+                return None
+            getter = self._new_getter(names)
+            if len(self.getters) < self.LIMIT:
+                self.getters[vrs] = getter
+        return getter
+
+    def input_names(self, vrs: tuple[int, ...]) -> tuple[str, ...] | None:
+        """The names of ``vrs`` if every one of them is an input (set without checks), else None."""
+        try:
+            return self.input_setters[vrs]
+        except KeyError:
+            names = self._names(vrs)
+            if names is not None and not self.inputs.issuperset(names):
+                names = None
+            if len(self.input_setters) < self.LIMIT:
+                self.input_setters[vrs] = names
+            return names
+
+
+SHARE_VR = 0x7FFFFF00
+"""The first of the three value references the C front uses to offer its buffer (no variable has them)."""
+SHARE_ACK = -1.0
+"""What the slave writes into the buffer's "outputs written" slot to take it."""
+
+
+class SharedValues:
+    """The buffer of doubles the FMU's C front shares with the slave (``cosim/build/front/fmi_front.c``, section
+    "the shared values"): a header [inputs newer, outputs written], the Real inputs, then the Real outputs, each
+    in value reference order.
+
+    In StepComplete the front writes the inputs a host sets into their slots and flags them newer; :meth:`take_inputs`
+    gives them to the slave at the start of doStep. :meth:`give_outputs` writes the outputs at the end of a doStep
+    that succeeded; the front answers the host's getReal from them until the slave may change.
+    """
+
+    __slots__ = ("header", "inputs", "outputs", "input_names", "output_order")
+
+    def __init__(self, address: int, input_names: tuple[str, ...], output_order: tuple[int, ...]) -> None:
+        n_in, n_out = len(input_names), len(output_order)
+        self.header = (ctypes.c_double * 2).from_address(address)
+        self.inputs = (ctypes.c_double * n_in).from_address(address + 16)
+        self.outputs = (ctypes.c_double * n_out).from_address(address + 16 + 8 * n_in)
+        self.input_names = input_names
+        self.output_order = None if output_order == tuple(range(n_out)) else _tuple_getter(itemgetter, output_order)
+        self.header[1] = SHARE_ACK
+
+    def take_inputs(self, attributes: dict[str, Any]) -> None:
+        """Copy inputs newer than the slave's into its attributes."""
+        header = self.header
+        if header[0]:
+            attributes.update(zip(self.input_names, self.inputs[:], strict=True))  # a slice: one C-level copy
+            header[0] = 0.0
+
+    def give_outputs(self, values: tuple[float, ...]) -> None:
+        """Write the published ``values`` (in ``OUTPUTS`` order) into the output slots, flagged written."""
+        self.outputs[:] = values if self.output_order is None else self.output_order(values)
+        self.header[1] = 1.0
+
+
+def _output_property(index: int, name: str) -> property:
+    """An output attribute kept in the slave's ``_published`` list, so that publishing is one slice copy."""
+    def get(slave: DeclaredSlave) -> float:
+        return slave._published[index]
+
+    def set_(slave: DeclaredSlave, value: float) -> None:
+        slave._published[index] = value
+
+    return property(get, set_, doc=f"Output {name}, as published at the end of the last step.")
+
+
+class DeclaredSlave(Fmi2Slave):
+    """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
+
+    A subclass implements :meth:`configure` (parameters to a new ``self.core``, or a list of problems) and
+    :meth:`step` (one communication step). The core has the attributes named in ``OUTPUTS`` and JSON-safe
+    ``snapshot()`` / ``restore(state)`` methods. ``STATE_ATTRIBUTES`` names the slave's own attributes,
+    beyond the variables and the core, that the FMU's future depends on (saved with the FMU state).
+    """
+
+    VARIABLES: ClassVar[tuple[Var, ...]] = ()
+    OUTPUTS: ClassVar[tuple[str, ...]] = ()
+    STATE_ATTRIBUTES: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "OUTPUTS" in cls.__dict__:
+            for index, name in enumerate(cls.OUTPUTS):
+                setattr(cls, name, _output_property(index, name))
+
+    def __init__(self, **kwargs: Any) -> None:
+        self._published = [0.0] * len(self.OUTPUTS)
+        super().__init__(**kwargs)
+        self.core: Any = None
+        self.initialized = False
+        self.in_initialization = False
+        self.initial_outputs_stale = True
+        """In initialisation mode: whether a value was set since the outputs were last computed."""
+        self.failure: str | None = None
+        for var in self.VARIABLES:
+            setattr(self, var.name, var.start)
+            self.register_variable(
+                _TYPES[var.type_name](
+                    var.name,
+                    causality=_CAUSALITY[var.causality],
+                    variability=_VARIABILITY[var.variability],
+                    initial=_INITIAL[var.initial],
+                    description=var.description,
+                    setter=self._setter(var),
+                ),
+                nested=False,
+            )
+        self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
+        self._accessors = _Accessors(self.VARIABLES, self.OUTPUTS)
+        self._read_inputs = _tuple_getter(itemgetter, self.input_names) if self.input_names else None
+        self._read_outputs = _tuple_getter(attrgetter, self.OUTPUTS)
+        self._shared: SharedValues | None = None
+
+    def _setter(self, var: Var):
+        if var.causality == "input":
+            def set_input(value: Any) -> None:
+                self.__dict__[var.name] = value
+                self.initial_outputs_stale = True
+            return set_input
+
+        def set_value(value: Any) -> None:
+            if var.variability == "fixed" and self.initialized:
+                self.log(f"{var.name} is a fixed parameter: setting it to {value!r} after initialisation "
+                         "is ignored", Fmi2Status.warning)
+                return
+            setattr(self, var.name, value)
+            self.initial_outputs_stale = True
+        return set_value
+
+    # --- hooks for subclasses -------------------------------------------------------------------------
+    def config(self) -> Any:
+        """The core's configuration from the present parameter values; it has a ``problems()`` list."""
+        raise NotImplementedError
+
+    def configure(self) -> list[str]:
+        """Build the core from the parameter attributes; return the problems found (empty when valid)."""
+        raise NotImplementedError
+
+    def step(self, current_time: float, step_size: float) -> None:
+        """Advance the core over one communication step; raise :class:`SlaveFailure` to discard it."""
+        raise NotImplementedError
+
+    def publish(self) -> None:
+        """Copy the core's outputs to the output attributes."""
+        self._published[:] = self._read_outputs(self.core)
+
+    # --- FMI entry points -----------------------------------------------------------------------------
+    def enter_initialization_mode(self) -> None:
+        self.in_initialization = True
+        self.initial_outputs_stale = True
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """pythonfmu's get_real, with the attribute names of ``vrs`` looked up once (it runs every step)."""
+        if self.in_initialization and self.initial_outputs_stale:
+            self._refresh_initial_outputs()
+            self.initial_outputs_stale = False
+        key = tuple(vrs)
+        getter = self._accessors.getters.get(key) or self._accessors.getter(key)
+        if getter is None:
+            return super().get_real(vrs)  # converts, or raises pythonfmu's own error for a bad reference
+        return getter(self)
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """pythonfmu's set_real; a list of inputs only is set without a setter call each (it runs every step)."""
+        key = tuple(vrs)
+        names = self._accessors.input_setters.get(key) or self._accessors.input_names(key)
+        if names is None and key == (SHARE_VR, SHARE_VR + 1, SHARE_VR + 2):
+            self._take_shared_values(values)
+        elif names is None or len(values) != len(names):
+            super().set_real(vrs, values)  # parameters go through their setters; bad references raise there
+        else:
+            attributes = self.__dict__
+            for name, value in zip(names, values, strict=False):  # same lengths, checked above
+                attributes[name] = value
+            attributes["initial_outputs_stale"] = True
+
+    def _take_shared_values(self, offer: list[float]) -> None:
+        """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours."""
+        address, n_inputs, n_outputs = (int(value) for value in offer)
+        reals = [v for v in self.VARIABLES if v.type_name == "Real"]  # in value reference order (registration's)
+        inputs = tuple(v.name for v in reals if v.causality == "input")
+        outputs = [v.name for v in reals if v.causality == "output"]
+        if (n_inputs, n_outputs) == (len(inputs), len(outputs)) and sorted(outputs) == sorted(self.OUTPUTS):
+            order = tuple(self.OUTPUTS.index(name) for name in outputs)
+            self._shared = SharedValues(address, inputs, order)
+
+    def _refresh_initial_outputs(self) -> None:
+        """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
+        try:
+            if not self.parameter_problems():
+                self.publish()
+        except Exception:  # noqa: BLE001 - the same problem is reported at exitInitializationMode
+            pass
+
+    def range_problems(self) -> list[str]:
+        """Parameters outside the range their declaration states, each as 'name = value: reason'."""
+        found = []
+        for var in self.VARIABLES:
+            if var.causality == "parameter" and (var.min is not None or var.max is not None):
+                value = getattr(self, var.name)
+                if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):
+                    low = "-inf" if var.min is None else repr(var.min)
+                    high = "inf" if var.max is None else repr(var.max)
+                    found.append(f"{var.name} = {value!r}: outside its declared range [{low}, {high}]")
+        return found
+
+    def parameter_problems(self) -> list[str]:
+        """:meth:`configure` (which builds the core) when every parameter is in its declared range; else
+        the configuration's own reasons, then the declared ranges they do not cover, and no core: a
+        parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
+        declared = self.range_problems()
+        if not declared:
+            return self.configure()
+        found = self.config().problems()
+        covered = {problem.split(" = ", 1)[0] for problem in found}
+        return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
+
+    def exit_initialization_mode(self) -> None:
+        self.in_initialization = False
+        try:
+            problems = self.parameter_problems()
+            if not problems:
+                self.publish()
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            problems = [f"initialisation failed: {type(error).__name__}: {error}"]
+        if problems:
+            self.failure = "invalid parameters: " + "; ".join(problems)
+            self.log(self.failure, Fmi2Status.error)
+        self.initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            if self._shared is not None:
+                self._shared.take_inputs(self.__dict__)
+            if self.failure is not None:
+                raise SlaveFailure(self.failure)
+            if not self.initialized:
+                raise SlaveFailure("doStep called before exitInitializationMode")
+            if not (math.isfinite(step_size) and step_size > 0.0):
+                raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
+            if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
+                self._check_inputs(current_time)
+            self.step(current_time, step_size)
+            values = self._read_outputs(self.core)
+            if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
+                self._check_outputs(values, current_time + step_size)
+            self._published[:] = values
+            if self._shared is not None:
+                self._shared.give_outputs(values)
+            return True
+        except StepRefused as failure:
+            self.log(str(failure), Fmi2Status.error)
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.log(f"doStep at t = {current_time:.6g} s failed: {type(error).__name__}: {error}",
+                     Fmi2Status.error)
+        return False
+
+    def _check_inputs(self, current_time: float) -> None:
+        """A SlaveFailure naming the first non-finite input (their sum may also overflow: then none is)."""
+        for name in self.input_names:
+            value = self.__dict__[name]
+            if not math.isfinite(value):
+                raise SlaveFailure(f"input {name} = {value!r} at t = {current_time:.6g} s: must be finite")
+
+    def divergence(self) -> str:
+        """What it means when an output stops being finite; subclasses name the part that diverged."""
+        return "the model diverged"
+
+    def _check_outputs(self, values: tuple[float, ...], time: float) -> None:
+        """A :class:`SlaveFailure` naming the first of the core's output ``values`` that is not finite."""
+        for name, value in zip(self.OUTPUTS, values, strict=True):
+            if not math.isfinite(value):
+                raise SlaveFailure(f"output {name} = {value!r} at t = {time:.6g} s: {self.divergence()}")
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                                 "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
+                                 "initialized": self.initialized, "in_initialization": self.in_initialization,
+                                 "failure": self.failure}
+        if self.initialized and self.failure is None:
+            state["core"] = self.core.snapshot()
+        return state
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        for name, value in (state["variables"] | state.get("attributes", {})).items():
+            setattr(self, name, value)
+        self.initialized, self.failure = state["initialized"], state["failure"]
+        self.in_initialization = state.get("in_initialization", False)
+        self.initial_outputs_stale = True
+        if "core" in state:
+            if self.configure():
+                self.failure = "restored state has invalid parameters"
+            else:
+                self.core.restore(state["core"])

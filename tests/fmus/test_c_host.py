@@ -1,0 +1,159 @@
+"""Both FMUs in a C host: ``tests/fmus/c_host/fmi_host.c``, compiled with the system C compiler, loads each
+FMU's binary with dlopen and nothing exported (no LD_PRELOAD, PYTHONHOME, PYTHONPATH or TRAS_COSIM_PYTHON;
+PATH cut to the folder of the basic tools), so the FMU's own front finds and starts Python. It runs what
+the FMU Compliance Checker runs (``-k cs -h 0.001 -s 10``: its added-up clock takes a 10 001st step),
+every misuse of the FMI API with its expected status, and a short run under valgrind memcheck, which must
+report nothing and exit 0."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import fmpy
+import pytest
+
+HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi_host.c"
+SUPPRESSIONS = Path(__file__).parent / "c_host" / "valgrind.supp"
+MODELS = ("TrasPlant", "TrasController")
+BAD_PARAMETER = "m_m"
+"""A fixed Real parameter of both FMUs; -1 kg is refused at exitInitializationMode."""
+
+
+def bare_environment(**extra: str) -> dict[str, str]:
+    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder (which
+    may hold the distribution's python3: the interpreter recorded at build time is tried before it)."""
+    environment = {k: v for k, v in os.environ.items()
+                   if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "TRAS_COSIM_PYTHON", "VIRTUAL_ENV")}
+    environment["PATH"] = str(Path(shutil.which("true") or "/bin/true").parent)
+    return {**environment, **extra}
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    compiler = os.environ.get("CC", "cc")
+    if shutil.which(compiler) is None:
+        pytest.skip(f"no C compiler ({compiler}) on PATH")
+    executable = tmp_path_factory.mktemp("c_host") / "fmi_host"
+    subprocess.run([compiler, "-std=c11", "-O1", "-Wall", "-Wextra", "-Werror",
+                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(HOST_SOURCE), "-o", str(executable)],
+                   check=True)
+    return executable
+
+
+@pytest.fixture(scope="module")
+def unpacked(plant_fmu: Path, controller_fmu: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folders = {}
+    for fmu in (plant_fmu, controller_fmu):
+        folder = tmp_path_factory.mktemp(fmu.stem)
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        folders[fmu.stem] = folder
+    return folders
+
+
+def references(folder: Path) -> dict[str, str]:
+    """Value references the host needs: every Real, the Real inputs and outputs, an output, an Integer, and the
+    fixed parameter m_m."""
+    variables = list(ET.parse(folder / "modelDescription.xml").getroot().iter("ScalarVariable"))
+    by_name = {v.get("name"): v for v in variables}
+    return {
+        "reals": ",".join(v.get("valueReference") for v in variables if v[0].tag == "Real"),
+        "inputs": ",".join(v.get("valueReference") for v in variables
+                           if v[0].tag == "Real" and v.get("causality") == "input"),
+        "outputs": ",".join(v.get("valueReference") for v in variables
+                            if v[0].tag == "Real" and v.get("causality") == "output"),
+        "output": next(v.get("valueReference") for v in variables if v.get("causality") == "output"),
+        "integer": next(v.get("valueReference") for v in variables if v[0].tag == "Integer"),
+        "fixed": by_name[BAD_PARAMETER].get("valueReference"),
+    }
+
+
+def run_host(host: Path, folder: Path, model: str, *arguments: str, prefix: tuple[str, ...] = (),
+             environment: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([*prefix, str(host), str(folder), model, *arguments], capture_output=True, text=True,
+                          env=bare_environment() if environment is None else environment, timeout=600)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_compliance_checkers_run_passes_with_nothing_exported(host: Path, unpacked: dict[str, Path],
+                                                                  model: str) -> None:
+    done = run_host(host, unpacked[model], model, "run", "10", "0.001", references(unpacked[model])["reals"])
+    assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10001\n", "")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_misuse_gets_its_status_and_the_host_survives(host: Path, unpacked: dict[str, Path],
+                                                            model: str) -> None:
+    refs = references(unpacked[model])
+    done = run_host(host, unpacked[model], model, "bad", refs["reals"], refs["output"], refs["integer"],
+                    refs["fixed"], refs["fixed"], "-1.0")
+    assert done.returncode == 0 and done.stdout.endswith(" checks, 0 failures\n"), done.stdout + done.stderr
+    assert int(done.stdout.split()[-4]) > 100
+    assert "fmi2DoStep: not allowed in state Terminated" in done.stderr
+    assert f"fmi2SetReal: value reference 4294967295 is not a variable of {model}" in done.stderr
+    assert f"invalid parameters: {BAD_PARAMETER} = -1.0" in done.stderr
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+@pytest.mark.parametrize("model", MODELS)
+def test_valgrind_finds_no_memory_error_from_load_to_exit(host: Path, unpacked: dict[str, Path], model: str) -> None:
+    """Also as a master drives a step: inputs set, outputs and inputs read back from the front's shared values
+    and checked against what Python has."""
+    valgrind = (shutil.which("valgrind"), "--error-exitcode=99", f"--suppressions={SUPPRESSIONS}", "-q")
+    refs = references(unpacked[model])
+    done = run_host(host, unpacked[model], model, "run", "0.02", "0.001", refs["reals"], refs["inputs"],
+                    refs["outputs"], prefix=valgrind)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "steps 20\n", "")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_a_masters_inputs_and_outputs_read_back_as_python_has_them(host: Path, unpacked: dict[str, Path],
+                                                                    model: str) -> None:
+    refs = references(unpacked[model])
+    done = run_host(host, unpacked[model], model, "run", "2", "0.001", refs["reals"], refs["inputs"], refs["outputs"])
+    assert (done.returncode, done.stdout, done.stderr) == (0, "steps 2001\n", "")
+
+
+def test_a_virtual_environments_packages_are_seen(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
+    """TRAS_COSIM_PYTHON names a virtual environment's interpreter: its site-packages are on the embedded
+    interpreter's path (a sitecustomize there records the process that imported it)."""
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", "--system-site-packages", str(venv)], check=True)
+    site_packages = next(venv.glob("lib/python3*/site-packages"))
+    marker = tmp_path / "imported-by"
+    (site_packages / "sitecustomize.py").write_text(
+        f"import os, sys\nopen({str(marker)!r}, 'a').write(f'{{os.getpid()}} {{sys.prefix}}\\n')\n")
+    folder = unpacked["TrasController"]
+    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
+                    environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
+    assert done.returncode == 0, done.stderr
+    prefixes = {line.split()[1] for line in marker.read_text().splitlines()}
+    assert prefixes == {str(venv)} and len(marker.read_text().splitlines()) == 2  # the probe, then the FMU
+
+
+def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
+    """Both FMUs need nothing beyond the standard library: a virtual environment without packages runs them."""
+    venv = tmp_path / "bare"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    for model, folder in unpacked.items():
+        done = run_host(host, folder, model, "run", "0.01", "0.001", references(folder)["reals"],
+                        environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
+        assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10\n", ""), model
+
+
+def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path, unpacked: dict[str, Path],
+                                                                      tmp_path: Path) -> None:
+    missing = tmp_path / "nowhere" / "bin" / "python"
+    folder = unpacked["TrasController"]
+    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
+                    environment=bare_environment(TRAS_COSIM_PYTHON=str(missing)))
+    lines = done.stderr.splitlines()
+    assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
+    assert len(lines) == 1 and f"TRAS_COSIM_PYTHON ({missing}): not found" in lines[0]
+    assert "Set TRAS_COSIM_PYTHON to such a Python" in lines[0]

@@ -1,0 +1,137 @@
+"""Releasable artifacts: reproducible builds, committed artifacts that match the sources, cross-check
+material that fmpy's validator accepts, requirements that ``pythonfmu deploy`` reads."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy.cross_check.validate_vendor_repo import validate_repo
+from fmpy.util import read_csv, read_ref_opt_file
+from fmu_checks import archive_contents as contents
+from pythonfmu import deploy as pythonfmu_deploy
+
+from cosim.build.fmu_builder import RECIPES, build_all
+from cosim.build.ssp import SSP_NAME, write_ssp
+from cosim.common.paths import PROJECT_ROOT
+from cosim.tools.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check
+
+COMMITTED = PROJECT_ROOT / "artifacts"
+REBUILD = "run 'tras-cosim build' and commit artifacts/"
+
+
+@pytest.fixture(scope="module")
+def built(plant_fmu: Path, controller_fmu: Path) -> Path:
+    """The session's FMUs from the working tree, and the archive written from them."""
+    write_ssp(plant_fmu.parent)
+    return plant_fmu.parent
+
+
+def test_builds_are_byte_identical(tmp_path: Path) -> None:
+    first = build_all(tmp_path / "first")
+    second = build_all(tmp_path / "second")
+    assert [p.name for p in first] == [r.file_name for r in RECIPES] + [SSP_NAME]
+    for a, b in zip(first, second, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+
+@pytest.mark.parametrize("name", [r.file_name for r in RECIPES] + [SSP_NAME])
+def test_committed_artifact_matches_the_sources(built: Path, name: str) -> None:
+    committed = COMMITTED / name
+    assert committed.is_file(), f"{committed} is missing: {REBUILD}"
+    fresh, old = contents((built / name).read_bytes()), contents(committed.read_bytes())
+    changed = sorted(n for n in fresh.keys() | old.keys() if fresh.get(n) != old.get(n))
+    assert not changed, f"{committed} is stale ({len(changed)} entries differ, e.g. {changed[0]}): {REBUILD}"
+
+
+# --- FMI cross-check material -------------------------------------------------------------------------------
+CROSS_CHECK = COMMITTED / "cross-check"
+MODELS = ("TrasPlant", "TrasController")
+
+
+def test_cross_check_material_passes_fmpys_validator() -> None:
+    assert CROSS_CHECK.is_dir(), f"{CROSS_CHECK} is missing: run 'tras-cosim crosscheck'"
+    fmu_count, result_count, problems = validate_repo(str(CROSS_CHECK))
+    assert (fmu_count, result_count, problems) == (len(MODELS), 0, [])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_cross_check_files_follow_the_rules(model: str) -> None:
+    folder = model_dir(CROSS_CHECK, model)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(
+        f"{model}{suffix}" for suffix in (".fmu", "_in.csv", "_ref.csv", "_ref.opt"))
+    options = read_ref_opt_file(str(folder / f"{model}_ref.opt"))
+    assert (options["StartTime"], options["StopTime"], options["StepSize"]) == (0.0, 60.0, 0.001)
+    reference = read_csv(folder / f"{model}_ref.csv")
+    assert reference.dtype.names[0] == "time" and set(reference.dtype.names[1:]) == set(REFERENCE_OUTPUTS[model])
+    assert len(REFERENCE_OUTPUTS[model]) <= 10 and (reference["time"][0], reference["time"][-1]) == (0.0, 60.0)
+    for csv in folder.glob("*.csv"):
+        assert csv.stat().st_size < 1e6, csv
+
+
+@pytest.fixture(scope="module")
+def fresh_cross_check(built: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("cross-check")
+    write_cross_check(root, built)
+    return root
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_committed_cross_check_material_matches_the_sources(fresh_cross_check: Path, model: str) -> None:
+    fresh, committed = model_dir(fresh_cross_check, model), model_dir(CROSS_CHECK, model)
+    for path in sorted(fresh.iterdir()):
+        old = committed / path.name
+        assert old.is_file(), f"{old} is missing: run 'tras-cosim crosscheck'"
+        same = (contents(path.read_bytes()) == contents(old.read_bytes()) if path.suffix == ".fmu"
+                else path.read_bytes() == old.read_bytes())
+        assert same, f"{old} is stale: run 'tras-cosim crosscheck' after 'tras-cosim build'"
+
+
+# --- requirements for pythonfmu deploy ------------------------------------------------------------------
+@pytest.mark.parametrize("recipe", RECIPES, ids=[r.file_name for r in RECIPES])
+def test_pythonfmu_deploy_reads_the_requirements(built: Path, recipe, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``pythonfmu deploy`` finds resources/requirements.txt and hands it to pip, which resolves it here
+    (a dry run against what is installed: no network, nothing installed)."""
+    calls, run = [], subprocess.run
+
+    def dry_run(command, **kwargs):
+        kwargs.update(stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        calls.append(run([*command, "--dry-run", "--no-index"], **kwargs))
+        return calls[-1]
+
+    monkeypatch.setattr(pythonfmu_deploy.subprocess, "run", dry_run)
+    pythonfmu_deploy.deploy(built / recipe.file_name)
+    assert len(calls) == 1 and calls[0].args[3:5] == ["install", "-r"]
+    for requirement in recipe.requirements:
+        assert f"Requirement already satisfied: {requirement}" in calls[0].stdout, calls[0].stdout
+    with zipfile.ZipFile(built / recipe.file_name) as fmu:
+        listed = [line for line in fmu.read("resources/requirements.txt").decode().splitlines()
+                  if line and not line.startswith("#")]
+    assert listed == list(recipe.requirements)
+
+
+NO_NUMPY_LOOP = """
+import sys
+sys.modules["numpy"] = None  # any import of numpy now fails
+from fmu_controller.controller import ControllerConfig, ControllerCore
+from fmu_plant.plant import PlantConfig, PlantCore
+plant = PlantCore(PlantConfig(noise_std_phi=1e-3))
+core = ControllerCore(ControllerConfig(t_on=0.0), plant.phi_m, plant.psi_m)
+for k in range(100):
+    core.sample(k * 1e-3, plant.phi_m, plant.psi_m)
+    plant.u_main, plant.u_tail = core.u_main, core.u_tail
+    plant.advance(1e-3)
+core.restore(core.snapshot())
+print(core.u_main != 0.0, plant.psi != plant.config.psi_0)
+"""
+
+
+def test_both_fmus_need_nothing_beyond_the_standard_library() -> None:
+    """No requirements, and the packages inside the FMUs run a closed loop with numpy unimportable (a C
+    host's embedded interpreter may have no site-packages)."""
+    assert all(recipe.requirements == () for recipe in RECIPES)
+    done = subprocess.run([sys.executable, "-c", NO_NUMPY_LOOP], cwd=PROJECT_ROOT, capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.split() == ["True", "True"], done.stderr

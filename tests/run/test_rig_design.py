@@ -1,0 +1,103 @@
+"""The controller's design for the rig's rotors (rotor_model = 1) on plants with the vendor's rotor dynamics.
+
+The paper's design (rotor_model = 0) is the reference the project started from: its trajectories on the
+paper's plant must not move, and on the rig's rotors it must fail the way the issue measured (that failure is
+why the rig design exists).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import MainJob
+
+from cosim.analysis.metrics import PAPER_CLAIMS, tracking_metrics
+from cosim.run.master import Cosimulation
+from cosim.run.monolithic import run_monolithic
+from cosim.run.results_io import read_run
+from cosim.system.description import load_system
+from cosim.system.scenario import Scenario, load_scenario
+
+REFERENCE = Path(__file__).parents[1] / "data" / "reference_trajectories.npz"
+"""``paper`` and ``robust`` before the rotor model existed (every 100th step of the 60 s runs)."""
+RIG_SCENARIOS = ("paper-rig", "robust-rig")
+STEADY_TARGET = 0.010
+"""rad: the rig scenarios' target for the largest steady-state error (the paper's claim is 0.02 rad)."""
+
+
+def metrics_of(scenario: Scenario) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    run = run_monolithic(scenario)
+    columns = list(run)
+    return tracking_metrics(columns, np.column_stack([run[c] for c in columns]), 5.0), run
+
+
+ROUND_OFF = 1e-9
+"""The largest change allowed against the reference, in the columns' units (rad for the angles): the EKF
+written out for its structure (issue 13) sums in another order than the numpy form the reference was
+recorded with (``docs/controller-design.md``, cost per sample); measured 4e-15 (paper) and 1.3e-14 (robust)."""
+
+
+@pytest.mark.parametrize("name", ["paper", "robust"])
+def test_the_papers_scenarios_are_as_before_the_rotor_model_to_round_off(name: str) -> None:
+    reference = np.load(REFERENCE)
+    columns = [str(c) for c in reference["columns"]]
+    run = run_monolithic(load_scenario(name))
+    now = np.column_stack([run[c][::100] for c in columns])
+    assert now.shape == reference[name].shape
+    change = np.max(np.abs(now - reference[name]))
+    assert change <= ROUND_OFF, f"max change {change:.3g}"
+
+
+@pytest.mark.parametrize("name", RIG_SCENARIOS)
+def test_the_rig_scenarios_meet_the_claims_with_margin(main_job: MainJob, name: str) -> None:
+    """Steady state within the target, transients within half the paper's claims, through the master."""
+    run = read_run(main_job.results / name)
+    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    for claim in PAPER_CLAIMS:
+        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        assert metrics[claim.metric] <= bound, f"{name}: {claim.metric} = {metrics[claim.metric]:.4f} rad"
+    assert metrics["steady_seconds"] > 5.0
+    speeds = run["plant.omega_main"][run["time"] > 10.0]
+    assert 1500.0 < speeds.mean() < 3000.0  # the rotors really turn: the main rotor carries the beam
+
+
+def test_the_papers_design_fails_on_the_rigs_rotors() -> None:
+    """rotor_model = 0 against a plant with rotor_model = 1: the limit cycle that issue 9 measured."""
+    scenario = replace(load_scenario("paper"), stop_time=30.0).with_start_values("plant", {"rotor_model": 1})
+    metrics, run = metrics_of(scenario)
+    assert metrics["transient_max_phi"] > PAPER_CLAIMS[2].bound and metrics["steady_max_psi"] > 0.1
+    active = run["time"] >= 5.0
+    assert np.mean(np.abs(run["controller.u_main"][active]) == 1.0) > 0.3  # the PWM sits at its limits
+
+
+@pytest.mark.parametrize("K_main, K_tail", [(6100.0, 37000.0), (4880.0, 44400.0), (7320.0, 29600.0)])
+def test_without_tachometers_the_rig_design_still_meets_the_claims(K_main: float, K_tail: float) -> None:
+    """The speed loops on the controller's own rotor model, with the rotors 20 % slower or faster than it."""
+    scenario = (load_scenario("paper-rig").with_start_values("controller", {"use_tachometers": False})
+                .with_start_values("plant", {"K_main": K_main, "K_tail": K_tail}))
+    metrics, _ = metrics_of(scenario)
+    for claim in PAPER_CLAIMS:
+        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        assert metrics[claim.metric] <= bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"
+
+
+def test_with_the_tachometers_not_connected_the_fmus_run_on_the_rotor_model(plant_fmu: Path,
+                                                                            controller_fmu: Path) -> None:
+    """A host that connects only the angles: the controller's tachometer inputs keep their initial value, so
+    its speed loops run on its own rotor model, it says so once in its log, and the claims hold."""
+    system = load_system()
+    angles_only = replace(system, connections=tuple(c for c in system.connections
+                                                    if not c.source.variable.startswith("omega")))
+    scenario = replace(load_scenario("paper-rig"), stop_time=20.0)
+    with Cosimulation(angles_only, plant_fmu.parent) as cosim:
+        run = cosim.run(scenario)
+        logged = [str(m) for node in cosim.nodes for m in node.instance.messages]
+    metrics = tracking_metrics(run.columns, run.data, 5.0)
+    for claim in PAPER_CLAIMS[2:]:  # 20 s: the moves are done at 17 s, so no steady state of 3 s
+        assert metrics[claim.metric] <= 0.5 * claim.bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"
+    for name in ("omega_main", "omega_tail"):
+        assert sum(f"tachometer input {name} still reads 0 rpm" in m for m in logged) == 1, logged
+    assert run.column("plant.omega_main")[run.column("time") > 10.0].mean() > 1500.0  # the main rotor carries it
