@@ -39,7 +39,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     from fmpy.validation import validate_fmu
 
-    from .build.fmu_builder import RECIPES
+    from .build.fmu_recipes import RECIPES
     from .common.paths import artifacts_dir
 
     failed = 0

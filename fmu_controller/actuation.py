@@ -29,9 +29,9 @@ rotor's range.
 
 from __future__ import annotations
 
-from fmu_plant.actuators import saturate
 from fmu_plant.model.parameters import RotorConstants
 from fmu_plant.model.rotor import reaction_forces
+from fmu_plant.model.saturation import saturate
 
 from .thrust_map import ControllerThrustMaps, InverseThrustMap
 

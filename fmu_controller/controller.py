@@ -31,10 +31,9 @@ from fmu_plant.model.parameters import (
     TrasParameters,
 )
 from fmu_plant.model.refusals import StepRefused
-from fmu_plant.model.rotor import lag_problems
+from fmu_plant.model.rotor import ROTOR_MODELS, lag_problems
 from fmu_plant.model.thrust import VENDOR_TABLES
 from fmu_plant.model.tras_model import TrasModel
-from fmu_plant.plant import ROTOR_MODELS
 
 from .actuation import RotorSpeedActuation, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter

@@ -17,9 +17,9 @@ from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from fmu_plant.fmi.slave_base import DeclaredSlave, Var, input_var, output, param
+from fmu_plant.fmi.variable_tables import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
 from fmu_plant.model.parameters import RotorConstants, TrasParameters
-from fmu_plant.plant import ROTOR_MODELS
-from fmu_plant.slave import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
+from fmu_plant.model.rotor import ROTOR_MODELS
 
 from .controller import (
     MAX_COVARIANCE,
@@ -33,7 +33,7 @@ from .controller import (
 )
 from .reference import FIELDS, Move
 
-_C = ControllerConfig()
+_DEFAULTS = ControllerConfig()
 REFERENCE_INPUTS = ("phi_ref_in", "dphi_ref_in", "ddphi_ref_in", "psi_ref_in", "dpsi_ref_in", "ddpsi_ref_in")
 """The optional reference inputs, in the order ControllerCore.sample takes them."""
 
@@ -45,19 +45,19 @@ _STATE_TEXT = (("phi", "azimuth", "rad2"), ("dphi", "azimuth rate", "(rad/s)2"),
 
 
 def _covariance_parameters() -> tuple[Var, ...]:
-    q = tuple(param(f"q_{name}", getattr(_C, f"q_{name}"), f"EKF process noise Q, diagonal entry of the "
+    q = tuple(param(f"q_{name}", getattr(_DEFAULTS, f"q_{name}"), f"EKF process noise Q, diagonal entry of the "
                     f"{text} per sample (eq. 33)", unit, min=0.0, max=MAX_COVARIANCE)
               for name, text, unit in _STATE_TEXT)
-    p0 = tuple(param(f"p0_{name}", getattr(_C, f"p0_{name}"), f"EKF initial error covariance P_0, diagonal "
+    p0 = tuple(param(f"p0_{name}", getattr(_DEFAULTS, f"p0_{name}"), f"EKF initial error covariance P_0, diagonal "
                      f"entry of the {text}", unit, min=0.0, max=MAX_COVARIANCE) for name, text, unit in _STATE_TEXT)
-    r = tuple(param(f"r_{axis}", getattr(_C, f"r_{axis}"), f"EKF measurement noise R of the {text} encoder "
+    r = tuple(param(f"r_{axis}", getattr(_DEFAULTS, f"r_{axis}"), f"EKF measurement noise R of the {text} encoder "
                     "(eq. 34)", "rad2", min=0.0, max=MAX_COVARIANCE) for axis, text in _AXIS_NAMES.items())
     return q + r + p0
 
 
 def _move_parameters() -> tuple[Var, ...]:
     found = []
-    for axis, moves in (("phi", _C.phi_moves), ("psi", _C.psi_moves)):
+    for axis, moves in (("phi", _DEFAULTS.phi_moves), ("psi", _DEFAULTS.psi_moves)):
         padded = moves + (Move(0.0, 0.0, 0.0),) * (MAX_MOVES - len(moves))
         for i, move in enumerate(padded, start=1):
             what = f"{_AXIS_NAMES[axis]} reference move {i}"
@@ -72,15 +72,15 @@ def _gain_parameters() -> tuple[Var, ...]:
     found = []
     for axis, text in _AXIS_NAMES.items():
         found += [
-            param(f"alpha_{axis}1", getattr(_C, f"alpha_{axis}1"),
+            param(f"alpha_{axis}1", getattr(_DEFAULTS, f"alpha_{axis}1"),
                   f"Hurwitz coefficient alpha_{axis}1 of the {text} sliding surface (eq. 19)", "1/s",
                   min=0.0),
-            param(f"alpha_{axis}0", getattr(_C, f"alpha_{axis}0"),
+            param(f"alpha_{axis}0", getattr(_DEFAULTS, f"alpha_{axis}0"),
                   f"Hurwitz coefficient alpha_{axis}0 (integral term) of the {text} sliding surface (eq. 19)",
                   "1/s2", min=0.0),
-            param(f"eta_{axis}", getattr(_C, f"eta_{axis}"),
+            param(f"eta_{axis}", getattr(_DEFAULTS, f"eta_{axis}"),
                   f"Switching height eta_{axis} of the {text} axis (eq. 27, ERRATA 5)", "rad/s2", min=0.0),
-            param(f"epsilon_{axis}", getattr(_C, f"epsilon_{axis}"),
+            param(f"epsilon_{axis}", getattr(_DEFAULTS, f"epsilon_{axis}"),
                   f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis})", "rad/s", min=0.0),
         ]
     return tuple(found)
@@ -88,10 +88,10 @@ def _gain_parameters() -> tuple[Var, ...]:
 
 def _rotor_parameters() -> tuple[Var, ...]:
     models = "; ".join(f"{k} = a design for {v}" for k, v in ROTOR_MODELS.items())
-    found = [param("rotor_model", _C.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
-             param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
+    found = [param("rotor_model", _DEFAULTS.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
+             param("use_tachometers", _DEFAULTS.use_tachometers, "With rotor_model = 1: the speed loops use the "
                    "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
-    found += [param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
+    found += [param(f"bandwidth_{rotor}", getattr(_DEFAULTS, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
                     "speed loop, with rotor_model = 1", "1/s", min=0.0) for rotor in ("main", "tail")]
     found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
@@ -107,15 +107,15 @@ class ControllerSlave(DeclaredSlave):
     """Integral sliding mode control with a discrete EKF (Butt and Aschemann, eqs. 17-39, ERRATA applied)."""
 
     VARIABLES = _NOMINAL + (
-        param("T_s", _C.T_s, "Sample time T_s: the controller samples at start + k T_s", "s",
+        param("T_s", _DEFAULTS.T_s, "Sample time T_s: the controller samples at start + k T_s", "s",
               min=MIN_SAMPLE_TIME),
-        param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
+        param("t_on", _DEFAULTS.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
               min=0.0),
     ) + _gain_parameters() + (
-        param("cos_psi_min", _C.cos_psi_min,
+        param("cos_psi_min", _DEFAULTS.cos_psi_min,
               "Lower bound on |cos psi| in the azimuth gain l_t cos psi near psi = +-pi/2 (ERRATA 8)", "1",
               min=0.0, max=1.0),
-        param("thrust_map_points", _C.thrust_map_points,
+        param("thrust_map_points", _DEFAULTS.thrust_map_points,
               "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2,
               max=MAX_THRUST_MAP_POINTS),
     ) + _rotor_parameters() + _covariance_parameters() + (
@@ -162,7 +162,7 @@ class ControllerSlave(DeclaredSlave):
     author = "tras-cosim"
     license = "BSD-3-Clause"
     version = "0.1.0"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_C.T_s)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=_DEFAULTS.T_s)
     OUTPUTS = ControllerCore.OUTPUTS
     STATE_ATTRIBUTES = ("start_time",)
     start_time = 0.0

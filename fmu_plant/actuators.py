@@ -18,14 +18,10 @@ from collections.abc import Callable
 
 from .model.parameters import RotorConstants
 from .model.rotor import RotorDynamics, reaction_forces
+from .model.saturation import saturate
 from .model.thrust import Interpolant, RotorCharacteristics
 
 Stage = Callable[[float, float], tuple[float, float, float, float]]
-
-
-def saturate(u: float) -> float:
-    """Clip a normalised PWM command to [-1, 1]."""
-    return -1.0 if u < -1.0 else 1.0 if u > 1.0 else u
 
 
 class ThrustActuators:

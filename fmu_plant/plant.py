@@ -23,15 +23,12 @@ from typing import Any
 from .actuators import RotorActuators, ThrustActuators
 from .model.parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .model.refusals import StepRefused
-from .model.rotor import lag_problems
+from .model.rotor import ROTOR_MODELS, lag_problems
 from .model.thrust import VENDOR_TABLES, RotorCharacteristics
 from .model.tras_model import TrasModel
 
 RK4_STEPS_PER_LAG = 2.5
 """How long an RK4 substep may be against the fastest rotor lag (RK4 is stable up to 2.78 lags)."""
-ROTOR_MODELS = {0: "the paper's static thrust (optionally lagged by tau_main, tau_tail)",
-                1: "the vendor's rotor speed dynamics with reaction torques"}
-"""The values of ``rotor_model`` and what each means."""
 ACTUATOR_STATES = {0: ("F_phi", "F_psi"), 1: ("omega_tail", "omega_main")}
 """The names of the two actuator states (tail, main) of each ``rotor_model``."""
 MAX_SUBSTEPS = 100_000

@@ -6,43 +6,13 @@ import dataclasses
 
 from pythonfmu import DefaultExperiment
 
-from .fmi.slave_base import DeclaredSlave, Var, input_var, output, param
-from .model.parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
-from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
+from .fmi.slave_base import DeclaredSlave, input_var, output, param
+from .fmi.variable_tables import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
+from .model.parameters import RotorConstants, TrasParameters
+from .model.rotor import ROTOR_MODELS
+from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, PlantConfig, PlantCore
 
-_P = DEFAULTS.plant
-_C = PlantConfig()
-
-PHYSICAL_PARAMETERS: tuple[Var, ...] = (
-    param("m_m", _P.m_m, "Point mass at the main rotor", "kg", min=0.0),
-    param("m_t", _P.m_t, "Point mass at the tail rotor", "kg", min=0.0),
-    param("m_cw", _P.m_cw, "Mass of each of the two counterweights", "kg", min=0.0),
-    param("l_m", _P.l_m, "Distance of the main rotor from the pivot", "m", min=0.0),
-    param("l_t", _P.l_t, "Distance of the tail rotor from the pivot", "m", min=0.0),
-    param("l_cw", _P.l_cw, "Length of the counterweight levers", "m", min=0.0),
-    param("J_x", _P.J_x, "Beam inertia about its body-fixed x-axis", "kg.m2", min=0.0),
-    param("J_z", _P.J_z, "Beam inertia about its body-fixed z-axis", "kg.m2", min=0.0),
-    param("c_phi", _P.c_phi, "Azimuth viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("c_psi", _P.c_psi, "Pitch viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("k_phi", _P.k_phi, "Cable restoring stiffness on the azimuth (paper Table 1)", "N.m/rad", min=0.0),
-    param("k_psi", _P.k_psi, "Pitch spring stiffness; 0, as no physical spring exists (ERRATA 2)",
-          "N.m/rad", min=0.0),
-    param("g", _P.g, "Gravitational acceleration", "m/s2", min=0.0),
-)
-"""The paper's physical parameters; the controller declares the same names as its nominal model."""
-
-_R = ROTOR_DEFAULTS
-ROTOR_PARAMETERS: tuple[Var, ...] = (
-    param("K_main", _R.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
-    param("K_tail", _R.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
-    param("k_react_main", _R.k_react_main, "Main motor reaction torque on the azimuth, k_react_main u_main cos(psi), "
-          "with rotor_model = 1", "N.m"),
-    param("k_react_tail", _R.k_react_tail, "Tail motor reaction torque on the pitch, k_react_tail u_tail, with "
-          "rotor_model = 1", "N.m"),
-)
-"""The vendor's rotor model (fmu_plant/model/rotor.py); the controller declares the same names as its nominal model."""
+_DEFAULTS = PlantConfig()
 
 _STATE_DEPENDENCIES = ("phi_0", "dphi_0", "psi_0", "dpsi_0")
 
@@ -62,7 +32,7 @@ class PlantSlave(DeclaredSlave):
         param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
               min=0.0),
     ) + ROTOR_PARAMETERS + (
-        param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
+        param("encoder_counts", _DEFAULTS.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
         param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0,
               max=MAX_NOISE_STD),
@@ -71,9 +41,9 @@ class PlantSlave(DeclaredSlave):
         param("noise_seed", 0, "Seed of the encoder noise generator"),
         param("phi_0", 0.0, "Initial azimuth", "rad"),
         param("dphi_0", 0.0, "Initial azimuth rate", "rad/s"),
-        param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
+        param("psi_0", _DEFAULTS.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
         param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
-        param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step; a step may "
+        param("max_substep", _DEFAULTS.max_substep, "Longest RK4 substep inside a communication step; a step may "
               f"need at most {MAX_SUBSTEPS} of them", "s", min=MIN_SUBSTEP),
         input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),

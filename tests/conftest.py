@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim.build.fmu_builder import CONTROLLER, PLANT, build_fmu
+from cosim.build.fmu_builder import build_fmu
+from cosim.build.fmu_recipes import CONTROLLER, PLANT
 from cosim.cli import main
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"

@@ -23,7 +23,8 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from ..build.fmu_builder import ENTRY_DIR, RECIPES
+from ..build.fmu_builder import ENTRY_DIR
+from ..build.fmu_recipes import RECIPES
 from ..common.paths import artifacts_dir
 from ..run.master import Cosimulation
 from ..system.description import Component, SystemDescription, load_system

@@ -5,9 +5,10 @@ The build adds the missing ModelDescription parts from each slave's ``VARIABLES`
 from the FMU's content, and writes the archive with sorted entries and fixed time stamps, so the same
 sources give byte-identical FMUs.
 
-Each FMU's ``resources`` holds its entry script (a module name unique to the FMU), ``private_import.py``
-and its own copy of the packages it needs; the entry script imports them privately, so two FMUs in one
-interpreter never share a module (see ``cosim/build/entry/private_import.py``).
+What goes into each FMU is its recipe (:mod:`cosim.build.fmu_recipes`). Each FMU's ``resources`` holds its
+entry script (a module name unique to the FMU), ``private_import.py``, the recipes and its own copy of the
+packages its recipe lists; the entry script imports them privately, so two FMUs in one interpreter never
+share a module (see ``cosim/build/entry/private_import.py``).
 """
 
 from __future__ import annotations
@@ -19,48 +20,34 @@ import sys
 import tempfile
 import uuid
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from pythonfmu import FmuBuilder
 
 from ..common.archive import read_zip, reproducible_zip
+from . import fmu_recipes
+from .fmu_recipes import RECIPES, FmuRecipe
 from .front_builder import add_front
-from ..common.paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, build_dir
+from .ssp import write_ssp
+from ..common.paths import build_dir
 from .units import UNIT_EXPONENTS
 
 ENTRY_DIR = Path(__file__).resolve().parent / "entry"
 GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
+RECIPES_FILE = "fmu_recipes.py"
+"""The recipes' file name in every FMU's ``resources``, where the entry scripts' loader reads it."""
 
 
-@dataclass(frozen=True)
-class FmuRecipe:
-    """What goes into one FMU."""
-
-    file_name: str
-    entry_script: str
-    packages: tuple[str, ...]
-    slave_class: str
-    requirements: tuple[str, ...]
-
-    def slave(self) -> type:
-        """The slave class (from the installed sources) whose ``VARIABLES`` describe the FMU."""
-        module, _, name = self.slave_class.rpartition(".")
-        return getattr(importlib.import_module(module), name)
-
-
-PLANT = FmuRecipe(PLANT_FMU_NAME, "tras_plant_fmu.py", ("fmu_plant",), "fmu_plant.slave.PlantSlave", ())
-CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plant", "fmu_controller"),
-                       "fmu_controller.slave.ControllerSlave", ())
-RECIPES = (PLANT, CONTROLLER)
+def slave_class(recipe: FmuRecipe) -> type:
+    """The recipe's slave class (from the installed sources), whose ``VARIABLES`` describe the FMU."""
+    module, _, name = recipe.slave_class.rpartition(".")
+    return getattr(importlib.import_module(module), name)
 
 
 def build_all(dest: Path | None = None) -> list[Path]:
     """Build both FMUs into ``dest`` (default: :func:`cosim.common.paths.build_dir`, never the installed package),
     then the closed loop's SSP archive from them (:mod:`cosim.build.ssp`); return the FMUs' and the archive's paths."""
-    from .ssp import write_ssp
-
     dest = build_dir() if dest is None else Path(dest)
     fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
     return [*fmus, write_ssp(dest)]
@@ -74,7 +61,7 @@ def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
         script, project_files = _stage(recipe, stage)
         raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
         files = read_zip(raw)
-    variables = recipe.slave().VARIABLES
+    variables = slave_class(recipe).VARIABLES
     files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
     files = add_front(files)
     target = dest / recipe.file_name
@@ -83,19 +70,29 @@ def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
 
 
 def _stage(recipe: FmuRecipe, stage: Path) -> tuple[Path, list[Path]]:
-    """Lay out the FMU's resources as they will be in the FMU: entry script, loader, packages."""
+    """Lay out the FMU's resources as they will be in the FMU: entry script, loader, recipes, packages."""
     script = stage / recipe.entry_script
     shutil.copyfile(ENTRY_DIR / recipe.entry_script, script)
-    project_files = [stage / "private_import.py", stage / "requirements.txt"]
-    shutil.copyfile(ENTRY_DIR / "private_import.py", project_files[0])
-    requirements = "".join(f"{line}\n" for line in recipe.requirements)
-    project_files[1].write_text("# Python packages this FMU needs beside the standard library\n" + requirements)
+    loader, recipes, requirements = stage / "private_import.py", stage / RECIPES_FILE, stage / "requirements.txt"
+    shutil.copyfile(ENTRY_DIR / "private_import.py", loader)
+    shutil.copyfile(fmu_recipes.__file__, recipes)
+    requirements.write_text("# Python packages this FMU needs beside the standard library\n"
+                            + "".join(f"{line}\n" for line in recipe.requirements))
     for package in recipe.packages:
-        source = Path(importlib.import_module(package).__file__).parent
-        target = stage / package
-        shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        project_files.append(target)
-    return script, project_files
+        _copy_package(package, stage)
+    return script, [loader, recipes, requirements, *(stage / name for name in recipe.top_level_packages)]
+
+
+def _copy_package(package: str, stage: Path) -> None:
+    """Copy the (sub)package ``package`` under ``stage``, with the ``__init__.py`` of each package above it."""
+    parts = package.split(".")
+    for depth in range(1, len(parts)):
+        parent = ".".join(parts[:depth])
+        target = stage.joinpath(*parts[:depth], "__init__.py")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(importlib.import_module(parent).__file__, target)
+    source = Path(importlib.import_module(package).__file__).parent
+    shutil.copytree(source, stage.joinpath(*parts), ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
 
 
 def _run_pythonfmu(script: Path, project_files: list[Path], out: Path, recipe: FmuRecipe) -> Path:

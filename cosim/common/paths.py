@@ -26,9 +26,6 @@ ARTIFACTS_ENV = "TRAS_COSIM_ARTIFACTS"
 PACKAGED_ARTIFACTS = PACKAGE_DIR / "artifacts"
 """The released FMUs and SSP inside an installed wheel (absent in a checkout)."""
 
-PLANT_FMU_NAME = "TrasPlant.fmu"
-CONTROLLER_FMU_NAME = "TrasController.fmu"
-
 LOOKUP_HELP = f"${ARTIFACTS_ENV}, else ./artifacts, else the FMUs shipped with the package"
 """The reading order, as the command line's help texts say it."""
 BUILD_HELP = (f"${ARTIFACTS_ENV}, else ./artifacts if it exists, else the checkout's artifacts/ (editable "

@@ -36,7 +36,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..common.errors import ConfigError, finite_number, safe_name
+from ..common.errors import ConfigError
+from ..common.toml_input import finite_number, safe_name
 from ..system.description import Endpoint
 from ..system.scenario import Scenario, load_scenario, parse_scenario, read_named_toml
 from ..system.scenario_writer import scenario_data

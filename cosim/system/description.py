@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.errors import ConfigError, read_toml
+from ..common.errors import ConfigError
+from ..common.toml_input import read_toml
 
 SYSTEM_FILE = Path(__file__).resolve().parent / "system.toml"
 

@@ -23,7 +23,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from ..common.errors import ConfigError, finite_number, read_toml, safe_name
+from ..common.errors import ConfigError
+from ..common.toml_input import finite_number, read_toml, safe_name
 from .description import Endpoint
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"

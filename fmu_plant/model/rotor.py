@@ -29,6 +29,10 @@ import math
 from .parameters import RotorConstants
 from .thrust import RotorCharacteristics, RotorTable
 
+ROTOR_MODELS = {0: "the paper's static thrust (optionally lagged by tau_main, tau_tail)",
+                1: "the vendor's rotor speed dynamics with reaction torques"}
+"""The values of ``rotor_model`` (in both FMUs) and what each means: 1 is this module's model."""
+
 
 class RotorDynamics:
     """One rotor of the vendor's model: speed w (rpm) driven by the saturated PWM u (1).

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -62,6 +63,23 @@ def trajectory(instance: FmuInstance, first: int, last: int, per_step: int = 1) 
 
 def test_validates_clean(controller_fmu: Path) -> None:
     assert validate_fmu(str(controller_fmu)) == []
+
+
+def test_the_controller_fmu_carries_no_module_of_the_plant_fmu(controller_fmu: Path, plant_fmu: Path) -> None:
+    """Of fmu_plant, the controller carries the physics and the slave base (model/, fmi/) and nothing else;
+    the plant FMU's own modules (plant, actuators, slave) are only in the plant FMU."""
+    def package_files(fmu: Path) -> set[str]:
+        with zipfile.ZipFile(fmu) as archive:
+            return {name.removeprefix("resources/") for name in archive.namelist()
+                    if name.startswith("resources/fmu_plant/")}
+
+    controller, plant = package_files(controller_fmu), package_files(plant_fmu)
+    plant_only = {"fmu_plant/plant.py", "fmu_plant/actuators.py", "fmu_plant/slave.py"}
+    assert plant_only <= plant and not plant_only & controller
+    assert {"fmu_plant/model/tras_model.py", "fmu_plant/fmi/slave_base.py",
+            "fmu_plant/model/data/parameters.toml"} <= controller
+    assert all(name == "fmu_plant/__init__.py" or name.startswith(("fmu_plant/model/", "fmu_plant/fmi/"))
+               for name in controller), sorted(controller)
 
 
 def test_model_description_declares_what_the_issue_asks(controller: FmuInstance) -> None:

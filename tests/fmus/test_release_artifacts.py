@@ -14,7 +14,8 @@ from fmpy.util import read_csv, read_ref_opt_file
 from fmu_checks import archive_contents as contents
 from pythonfmu import deploy as pythonfmu_deploy
 
-from cosim.build.fmu_builder import RECIPES, build_all
+from cosim.build.fmu_builder import build_all
+from cosim.build.fmu_recipes import RECIPES
 from cosim.build.ssp import SSP_NAME, write_ssp
 from cosim.common.paths import PROJECT_ROOT
 from cosim.tools.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check

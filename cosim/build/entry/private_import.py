@@ -29,6 +29,7 @@ Three quirks of pythonfmu 0.7.0 shape the entry scripts:
 import hashlib
 import importlib
 import os
+import runpy
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -66,10 +67,10 @@ def content_key(resources: Path) -> str:
     return digest.hexdigest()
 
 
-def slave_class(namespace: dict, resources: Path, name: str, base: str, packages: tuple[str, ...],
-                doc: str, in_pythonfmu: bool) -> type:
-    """The FMU's slave class ``name``, a subclass of ``base`` ('module.Class', imported privately from
-    ``resources`` with its ``packages``), created once per process and content of ``resources``.
+def slave_class(namespace: dict, resources: Path, name: str, in_pythonfmu: bool) -> type:
+    """The FMU's slave class ``name``, a subclass of its recipe's slave class (``fmu_recipes.py`` in
+    ``resources``, imported privately from there with the recipe's packages), created once per process and
+    content of ``resources``.
 
     ``namespace`` is the entry module's globals: the class is stored there under ``name`` (pythonfmu
     instantiates the module's attribute), and the classes made so far are kept in its ``_slave_classes``.
@@ -82,9 +83,10 @@ def slave_class(namespace: dict, resources: Path, name: str, base: str, packages
     classes = namespace.setdefault("_slave_classes", {})
     key = content_key(resources)
     if key not in classes:
-        module, _, base_name = base.rpartition(".")
-        parent = getattr(load_private(resources, module, packages), base_name)
-        classes[key] = type(parent)(name, (parent,), {"__doc__": doc, "__module__": namespace["__name__"],
-                                                       "__qualname__": name})
+        recipe = runpy.run_path(str(resources / "fmu_recipes.py"))["recipe_of"](name)
+        module, _, base_name = recipe.slave_class.rpartition(".")
+        parent = getattr(load_private(resources, module, recipe.top_level_packages), base_name)
+        classes[key] = type(parent)(name, (parent,), {"__doc__": recipe.description,
+                                                       "__module__": namespace["__name__"], "__qualname__": name})
     namespace[name] = classes[key]
     return classes[key]

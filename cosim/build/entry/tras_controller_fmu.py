@@ -8,8 +8,4 @@ globals().setdefault("_globals_refs", []).append(globals())  # pythonfmu drops o
 _resources = Path(sys.path[0]) if Path(sys.path[0], "private_import.py").is_file() else Path(__file__).parent
 _slave_class = runpy.run_path(str(_resources / "private_import.py"))["slave_class"]
 
-TrasController = _slave_class(
-    globals(), _resources, "TrasController", "fmu_controller.slave.ControllerSlave",
-    ("fmu_plant", "fmu_controller"),
-    "Integral sliding mode control with a discrete EKF for the TRAS (Butt and Aschemann, eqs. 17-39).",
-    in_pythonfmu=locals() is not globals())
+TrasController = _slave_class(globals(), _resources, "TrasController", in_pythonfmu=locals() is not globals())

@@ -8,6 +8,4 @@ globals().setdefault("_globals_refs", []).append(globals())  # pythonfmu drops o
 _resources = Path(sys.path[0]) if Path(sys.path[0], "private_import.py").is_file() else Path(__file__).parent
 _slave_class = runpy.run_path(str(_resources / "private_import.py"))["slave_class"]
 
-TrasPlant = _slave_class(globals(), _resources, "TrasPlant", "fmu_plant.slave.PlantSlave", ("fmu_plant",),
-                         "The INTECO twin rotor aerodynamic system, eqs. (8)-(14) of Butt and Aschemann.",
-                         in_pythonfmu=locals() is not globals())
+TrasPlant = _slave_class(globals(), _resources, "TrasPlant", in_pythonfmu=locals() is not globals())
