@@ -92,22 +92,29 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.sweep:
         from .bench.sweep import run_sweep_benchmark
 
-        return run_sweep_benchmark(args)
+        return run_sweep_benchmark(args.repeat)
+    if args.tools:
+        from .bench.closed_loop import run_tools_benchmark
+
+        return run_tools_benchmark()
     from .bench.closed_loop import run_benchmark
 
-    return run_benchmark(args)
+    return run_benchmark(args.repeat, progress=not args.quiet)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep.campaign import load_campaign
-    from .sweep.runner import recipe, run_campaign
+    from .sweep.engines import EngineChoice
+    from .sweep.run_files import replay_command
+    from .sweep.runner import run_campaign
 
-    outcome = run_campaign(load_campaign(args.campaign), args.out, fmu_dir=args.fmu_dir, workers=args.workers,
-                           scheduler=args.scheduler, dask_local=args.dask_local, progress=not args.quiet)
+    engine = EngineChoice(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local)
+    outcome = run_campaign(load_campaign(args.campaign), args.out, fmu_dir=args.fmu_dir, engine=engine,
+                           progress=not args.quiet)
     print(f"{outcome.campaign.name}: {len(outcome.ran)} runs ran, {len(outcome.kept)} were finished already; "
           f"results in {outcome.table}")
     print(f"summary: {outcome.summary}")
-    print(f"replay any run alone, e.g. run 0: {recipe(outcome.out_dir, 0, args.fmu_dir)}")
+    print(f"replay any run alone, e.g. run 0: {replay_command(outcome.out_dir, 0, args.fmu_dir)}")
     return 0
 
 

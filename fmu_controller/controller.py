@@ -226,9 +226,10 @@ class ControllerCore:
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
                                         (phi_m0, 0.0, psi_m0, 0.0, 0.0, 0.0))
         self.law = IntegralSlidingMode(
-            model, config.T_s, config.alpha_phi1, config.alpha_phi0, config.alpha_psi1, config.alpha_psi0,
-            config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min,
-            self.warnings)
+            model, config.T_s, alpha_phi1=config.alpha_phi1, alpha_phi0=config.alpha_phi0,
+            alpha_psi1=config.alpha_psi1, alpha_psi0=config.alpha_psi0, eta_phi=config.eta_phi,
+            eta_psi=config.eta_psi, epsilon_phi=config.epsilon_phi, epsilon_psi=config.epsilon_psi,
+            cos_psi_min=config.cos_psi_min, warnings=self.warnings)
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False

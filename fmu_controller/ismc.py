@@ -40,9 +40,12 @@ class IntegralSlidingMode:
                  "integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi", "guard_warned",
                  "warnings")
 
-    def __init__(self, model: TrasModel, sample_time: float, alpha_phi1: float, alpha_phi0: float,
+    def __init__(self, model: TrasModel, sample_time: float, *, alpha_phi1: float, alpha_phi0: float,
                  alpha_psi1: float, alpha_psi0: float, eta_phi: float, eta_psi: float,
                  epsilon_phi: float, epsilon_psi: float, cos_psi_min: float, warnings: list[str] | None = None) -> None:
+        """The law for ``model`` sampled every ``sample_time`` (s); the gains are keyword arguments: alpha_*1
+        (1/s) and alpha_*0 (1/s2) of the error dynamics, eta_* (rad/s2) and epsilon_* (rad/s) of the switching
+        part, and cos_psi_min (1), the bound of the pi/2 guard; ``warnings`` collects the log messages."""
         self.model = model
         self.sample_time = sample_time
         self.alpha_phi1, self.alpha_phi0 = alpha_phi1, alpha_phi0

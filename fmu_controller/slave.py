@@ -168,7 +168,7 @@ class ControllerSlave(DeclaredSlave):
     start_time = 0.0
     """Start of the experiment (s), from fmi2SetupExperiment: the origin of the sample grid."""
 
-    def config(self) -> ControllerConfig:
+    def core_config(self) -> ControllerConfig:
         """The controller configuration from the present parameter values."""
         scalars = {name: float(getattr(self, name)) for name in ControllerConfig.scalar_names()}
         scalars["thrust_map_points"] = int(self.thrust_map_points)
@@ -184,8 +184,8 @@ class ControllerSlave(DeclaredSlave):
                          tolerance: float | None = None) -> None:
         self.start_time = float(start_time)
 
-    def configure(self) -> list[str]:
-        config = self.config()
+    def build_core(self) -> list[str]:
+        config = self.core_config()
         problems = config.problems()
         problems += [f"input {name} = {getattr(self, name)!r} at exitInitializationMode: must be finite"
                      for name in ("phi_m", "psi_m") if not math.isfinite(getattr(self, name))]

@@ -72,7 +72,7 @@ class PlantSlave(DeclaredSlave):
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.001)
 
-    def config(self) -> PlantConfig:
+    def core_config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
         integers = {"encoder_counts", "noise_seed", "rotor_model"}
         structured = {"parameters", "rotors", "rotor_constants"}
@@ -82,8 +82,8 @@ class PlantSlave(DeclaredSlave):
                            **{name: int(getattr(self, name)) for name in integers},
                            **{name: float(getattr(self, name)) for name in reals})
 
-    def configure(self) -> list[str]:
-        config = self.config()
+    def build_core(self) -> list[str]:
+        config = self.core_config()
         problems = config.problems()
         if not problems:
             self.core = PlantCore(config)

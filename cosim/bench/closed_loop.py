@@ -12,7 +12,6 @@ values and Jacobi coupling, and prints the microseconds per step of each whole r
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 import sys
@@ -93,14 +92,12 @@ def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario,
     return best
 
 
-def run_benchmark(args: argparse.Namespace) -> int:
-    """Print the full loop's ratio to the floor, then microseconds per step and real-time factors."""
-    if getattr(args, "tools", False):
-        return run_tools_benchmark()
+def run_benchmark(repeat: int = 3, progress: bool = True) -> int:
+    """Print the full loop's ratio to the floor, then microseconds per step and real-time factors; ``repeat``
+    interleaved rounds of each loop, the best kept."""
     scenario, rig = load_scenario("paper"), load_scenario("paper-rig")
     fmu_dir = artifacts_dir()
-    repeat = max(1, args.repeat)
-    progress = not getattr(args, "quiet", False)
+    repeat = max(1, repeat)
     simulated = scenario.stop_time - scenario.start_time
     _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV), "
          f"the floor and paper-rig, {repeat} interleaved round(s) of each, the best kept")

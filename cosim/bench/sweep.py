@@ -13,7 +13,6 @@ tens of seconds, so only measurements taken close together compare.
 
 from __future__ import annotations
 
-import argparse
 import resource
 import statistics
 import time
@@ -91,12 +90,13 @@ def time_pool(tasks: list[RunTask], fmus: FmuSet, workers: int) -> tuple[float, 
         engine.close()
 
 
-def run_sweep_benchmark(args: argparse.Namespace) -> int:
-    """Print reuse against re-instantiation, runs per minute at 1 and 2 workers, and the efficiency."""
+def run_sweep_benchmark(repeat: int = 3) -> int:
+    """Print reuse against re-instantiation, runs per minute at 1 and 2 workers, and the efficiency, over
+    ``repeat`` rounds."""
     fmus = load_fmus()
     campaign = with_runs(load_campaign(CAMPAIGN), RUNS, STOP_TIME)
     tasks = build_tasks(campaign, fmus)
-    rounds = max(1, args.repeat)
+    rounds = max(1, repeat)
     print(f"sweep benchmark: the first {RUNS} runs of {CAMPAIGN}, shortened to {STOP_TIME:g} s of the 60 s "
           f"scenario; {rounds} round(s); {available_cores()} cores", flush=True)
     instantiate, reset = min(time_lifecycle(fmus) for _ in range(rounds))

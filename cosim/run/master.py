@@ -43,6 +43,7 @@ from ..system.scenario import Scenario, Signal
 from ..system.scenario_check import check_scenario
 from .fmu_instance import FMI2_WARNING, STATUS_NAMES, FmuCallError, FmuInstance, RealPort
 from .recording import BLOCK_ROWS, OutputError, Recorder, output_error
+from .stepping_plan import ComponentPlan
 
 GRID_RESOLUTION = 1e-6
 """The time grid start + k step must resolve the step: ulp(|t|) <= GRID_RESOLUTION * step at every t."""
@@ -190,6 +191,8 @@ class Cosimulation:
         self.by_name = {node.name: node for node in self.nodes}
         self.columns = ["time"] + [f"{n.name}.{v}" for n in self.nodes for v in n.outputs.names]
         self.message_marks = {node.name: 0 for node in self.nodes}
+        self._prepared: Scenario | None = None
+        """The scenario the input ports were last made for."""
         self._wire()
 
     def _wire(self) -> None:
@@ -232,14 +235,20 @@ class Cosimulation:
                 if signal.target.component == node.name:
                     node.signals.append((names.index(signal.target.variable), signal))
 
-    def _check_start_values(self, scenario: Scenario) -> None:
-        """Start values and signal targets against the FMUs' variables (:mod:`cosim.system.scenario_check`)."""
+    def prepare(self, scenario: Scenario) -> None:
+        """Check ``scenario`` (its time grid, and its start values and signal targets against the FMUs'
+        variables, :mod:`cosim.system.scenario_check`) and make its input ports: once per run, before any
+        file is made or any FMU is initialised."""
+        check_time_grid(scenario)
         check_scenario(scenario, {node.name: node.instance.variables for node in self.nodes})
+        self._prepare_ports(scenario)
+        self._prepared = scenario
 
     def initialize(self, scenario: Scenario) -> None:
-        """setupExperiment, start values, initialisation with the initial outputs propagated."""
-        self._check_start_values(scenario)
-        self._prepare_ports(scenario)
+        """setupExperiment, start values, initialisation with the initial outputs propagated (after
+        :meth:`prepare`, which this calls unless it has prepared this very scenario)."""
+        if self._prepared is not scenario:
+            self.prepare(scenario)
         t0, stop = scenario.start_time, scenario.stop_time
         try:
             for node in self.nodes:
@@ -279,9 +288,7 @@ class Cosimulation:
             keep: bool = True) -> RunResult:
         """Initialise and run ``scenario``; write ``results.csv`` and ``messages.log`` into ``out_dir`` if
         given. A run that ends early raises :class:`RunStopped` (a :class:`CosimError`) holding the result."""
-        check_time_grid(scenario)
-        self._check_start_values(scenario)
-        self._prepare_ports(scenario)  # a malformed scenario is refused before any file is made
+        self.prepare(scenario)  # a malformed scenario is refused before any file is made
         csv_path = None
         if out_dir is not None:
             out_dir = Path(out_dir)
@@ -331,18 +338,16 @@ class Cosimulation:
         except OSError:
             pass  # a full disk: the run's one-line error already names the results file
 
-    def _plan(self, recorder: Recorder) -> list[tuple]:
-        """Per component, everything the loop needs, in the order it unpacks it: position, component
-        pointer, input values (None without inputs), feeds, fmi2SetReal, input references and count,
-        fmi2DoStep, fmi2GetReal, output references and count, and the recording block's row views."""
+    def _plan(self, recorder: Recorder) -> list[ComponentPlan]:
+        """Per component, in the system's order, everything the stepping loop needs."""
         plan, column = [], 1
         for position, node in enumerate(self.nodes):
             outputs, inputs, raw = node.outputs, node.inputs, node.instance.raw
-            plan.append((position, raw.component,
-                         None if inputs is None else inputs.values, node.feeds, raw.set_real,
-                         None if inputs is None else inputs.refs, None if inputs is None else inputs.count,
-                         raw.do_step, raw.get_real, outputs.refs, outputs.count,
-                         recorder.views(column, outputs.size)))
+            plan.append(ComponentPlan(
+                position=position, component=raw.component, input_values=None if inputs is None else inputs.values,
+                feeds=node.feeds, set_real=raw.set_real, input_refs=None if inputs is None else inputs.refs,
+                input_count=None if inputs is None else inputs.count, do_step=raw.do_step, get_real=raw.get_real,
+                output_refs=outputs.refs, output_count=outputs.count, views=recorder.views(column, outputs.size)))
             column += outputs.size
         return plan
 
@@ -351,10 +356,9 @@ class Cosimulation:
         steps, h, t0 = scenario.steps, scenario.step_size, scenario.start_time
         plan = self._plan(recorder)
         latest = []  # per component, the ctypes array holding its latest outputs
-        for entry, node in zip(plan, self.nodes, strict=True):
-            views = entry[-1]
-            views[0][:] = node.outputs.values  # row 0: the outputs after initialisation
-            latest.append(views[0])
+        for component, node in zip(plan, self.nodes, strict=True):
+            component.views[0][:] = node.outputs.values  # row 0: the outputs after initialisation
+            latest.append(component.views[0])
         changes = sorted((k, position, index, value) for position, node in enumerate(self.nodes)
                          for index, signal in node.signals for k, value in signal_changes(signal, t0, h, steps))
         changes.append((steps + 1, -1, -1, 0.0))
@@ -365,7 +369,7 @@ class Cosimulation:
             while True:
                 while changes[c][0] == k:
                     _, position, index, value = changes[c]
-                    plan[position][2][index] = value  # the component's input values
+                    plan[position].input_values[index] = value
                     c += 1
                 block_end = first_row + BLOCK_ROWS - 1  # step k writes row k + 1 - first_row of the block
                 end = min(block_end, changes[c][0], steps)
@@ -385,16 +389,18 @@ class Cosimulation:
             bar.close()
 
     @staticmethod
-    def _gauss_seidel_steps(plan: list[tuple], latest: list, t0: float, h: float, k_first: int, k_end: int,
-                            base: int) -> None:
+    def _gauss_seidel_steps(plan: list[ComponentPlan], latest: list, t0: float, h: float, k_first: int,
+                            k_end: int, base: int) -> None:
         """Steps k_first..k_end-1, each component on the outputs of those before it in this step; the
         outputs after step k go to the block's row k - base."""
         t_arg, h_arg = ctypes.c_double(), ctypes.c_double(h)
+        components = [(c.position, c.component, c.input_values, c.feeds, c.set_real, c.input_refs, c.input_count,
+                       c.do_step, c.get_real, c.output_refs, c.output_count, c.views) for c in plan]
         for k in range(k_first, k_end):
             t_arg.value = t = t0 + k * h
             row = k - base
             for (position, component, in_values, feeds, set_real, in_refs, n_in, do_step, get_real, out_refs,
-                 n_out, views) in plan:
+                 n_out, views) in components:
                 if in_values is not None:
                     for index, source, source_index in feeds:
                         in_values[index] = latest[source][source_index]
@@ -408,13 +414,14 @@ class Cosimulation:
                 latest[position] = out
 
     @staticmethod
-    def _jacobi_steps(plan: list[tuple], latest: list, t0: float, h: float, k_first: int, k_end: int,
+    def _jacobi_steps(plan: list[ComponentPlan], latest: list, t0: float, h: float, k_first: int, k_end: int,
                       base: int) -> None:
         """Steps k_first..k_end-1, every component on the outputs of the previous step."""
         t_arg, h_arg = ctypes.c_double(), ctypes.c_double(h)
-        setting = [entry[:7] for entry in plan if entry[2] is not None]
-        stepping = [(entry[0], entry[1], entry[7]) for entry in plan]
-        getting = [(entry[0], entry[1], *entry[8:]) for entry in plan]
+        setting = [(c.position, c.component, c.input_values, c.feeds, c.set_real, c.input_refs, c.input_count)
+                   for c in plan if c.input_values is not None]
+        stepping = [(c.position, c.component, c.do_step) for c in plan]
+        getting = [(c.position, c.component, c.get_real, c.output_refs, c.output_count, c.views) for c in plan]
         for k in range(k_first, k_end):
             t_arg.value = t = t0 + k * h
             row = k - base

@@ -27,7 +27,7 @@ def config_from_start_values(slave_class: type, start_values: dict[str, Any]) ->
     if unknown:
         raise KeyError(f"{slave_class.__name__} has no variable {sorted(unknown)[0]!r}")
     values.update(start_values)
-    return slave_class.config(SimpleNamespace(**values))
+    return slave_class.core_config(SimpleNamespace(**values))
 
 
 def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:

@@ -22,6 +22,7 @@ import uuid
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from typing import Any
 
 from .errors import RunLost, SweepError
@@ -151,13 +152,23 @@ class DaskEngine:
             self.cluster.close()
 
 
-def make_engine(fmus: FmuSet, workers: int | None = None, scheduler: str | None = None,
-                dask_local: int | None = None, jobs: int | None = None) -> LocalEngine | DaskEngine:
-    """The local pool (at most ``jobs`` workers), unless ``scheduler`` (tcp://HOST:PORT) or ``dask_local``
-    (workers) asks for Dask."""
-    for flag, value in (("--workers", workers), ("--dask-local", dask_local)):
-        if value is not None and value < 1:
-            raise SweepError(f"{flag} must be at least 1, got {value}")
-    if scheduler is not None or dask_local is not None:
-        return DaskEngine(fmus, scheduler, dask_local)
-    return LocalEngine(fmus, workers, jobs)
+@dataclass(frozen=True)
+class EngineChoice:
+    """Where a campaign's runs execute: the local pool of ``workers`` processes (default: every core), unless
+    ``scheduler`` (tcp://HOST:PORT, a running Dask scheduler) or ``dask_local`` (a Dask LocalCluster of that
+    many workers) asks for Dask. A count below 1 is a :class:`SweepError` naming its command-line flag."""
+
+    workers: int | None = None
+    scheduler: str | None = None
+    dask_local: int | None = None
+
+    def __post_init__(self) -> None:
+        for flag, value in (("--workers", self.workers), ("--dask-local", self.dask_local)):
+            if value is not None and value < 1:
+                raise SweepError(f"{flag} must be at least 1, got {value}")
+
+    def start(self, fmus: FmuSet, jobs: int | None = None) -> LocalEngine | DaskEngine:
+        """The chosen engine, with the FMUs; a local pool has at most ``jobs`` workers."""
+        if self.scheduler is not None or self.dask_local is not None:
+            return DaskEngine(fmus, self.scheduler, self.dask_local)
+        return LocalEngine(fmus, self.workers, jobs)

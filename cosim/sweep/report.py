@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from ..analysis.metrics import PAPER_CLAIMS, SETTLE_SECONDS, not_applicable_reason
 from .campaign import Campaign
-from .runner import recipe
+from .run_files import replay_command
 from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows
 
 SUMMARY_NAME, FIGURE_NAME = "summary.md", "summary.png"
@@ -68,7 +68,7 @@ def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) 
              f"Base scenario `{scenario.name}` ({scenario.stop_time - scenario.start_time:g} s at "
              f"{scenario.step_size:g} s, {scenario.coupling}), master seed {campaign.seed}. "
              f"{n} of {campaign.runs} runs finished: {len(ok)} ok, {len(failed)} failed. "
-             f"Rows: `{TABLE_NAME}`. Any run replays alone: `{recipe(out_dir, 0)}` (run 0).", "",
+             f"Rows: `{TABLE_NAME}`. Any run replays alone: `{replay_command(out_dir, 0)}` (run 0).", "",
              "## Paper claims", "",
              "A failed run meets no claim. A claim does not apply to a run whose metric has no samples (a run "
              f"with no window where both references were constant for {SETTLE_SECONDS:g} s has no steady "
@@ -121,7 +121,7 @@ def _worst_table(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) 
     line("metric / bound", [f"{worst_ratio(r)[0]:.3g}" if r["status"] == "ok" else "-" for r in worst])
     for column in campaign.parameter_columns():
         line(f"`{column}`", [_number(r.get(column, "")) for r in worst])
-    lines += ["", "Replay:", ""] + [f"- run {r['index']}: `{recipe(out_dir, int(r['index']))}`" for r in worst]
+    lines += ["", "Replay:", ""] + [f"- run {r['index']}: `{replay_command(out_dir, int(r['index']))}`" for r in worst]
     return lines
 
 

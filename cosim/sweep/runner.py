@@ -13,7 +13,6 @@ invocation resumes.
 
 from __future__ import annotations
 
-import shlex
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,16 +21,19 @@ from tqdm import tqdm
 
 from ..system.scenario_writer import scenario_toml
 from .campaign import Campaign
-from .engines import make_engine
+from .engines import EngineChoice
 from .errors import RunLost
 from .fmus import FmuSet, load_fmus
+from .report import write_summary
 from .resume import check_manifest
+from .run_files import RUNS_DIR, replay_command, run_file
 from .sampling import nominal_values, sample_run
 from .table import TABLE_NAME, ResultsTable, table_columns
 from .worker import RunTask, failed_row
 
 DEFAULT_SWEEPS = Path("results") / "sweeps"
-RUNS_DIR = "runs"
+LOCAL_POOL = EngineChoice()
+"""The default engine: the local process pool, one worker per core."""
 
 
 @dataclass
@@ -48,20 +50,6 @@ class CampaignOutcome:
     @property
     def table(self) -> Path:
         return self.out_dir / TABLE_NAME
-
-
-def run_file(out_dir: Path, index: int) -> Path:
-    """Where run ``index``'s scenario file is."""
-    return Path(out_dir) / RUNS_DIR / f"run-{index:05d}.toml"
-
-
-def recipe(out_dir: Path, index: int, fmu_dir: Path | None = None) -> str:
-    """The command that replays run ``index`` alone through the master."""
-    command = ["tras-cosim", "run", str(run_file(out_dir, index)),
-               "--out", str(Path(out_dir) / "replay" / f"run-{index:05d}")]
-    if fmu_dir is not None:
-        command += ["--fmu-dir", str(fmu_dir)]
-    return shlex.join(command)
 
 
 def build_tasks(campaign: Campaign, fmus: FmuSet, header: Callable[[int], str] | None = None) -> list[RunTask]:
@@ -82,7 +70,7 @@ def prepare(campaign: Campaign, out_dir: Path, fmus: FmuSet, fmu_dir: Path | Non
     only when missing or different)."""
     def header(index: int) -> str:
         return (f"Run {index} of campaign {campaign.name} (master seed {campaign.seed}); replay it with\n"
-                f"  {recipe(out_dir, index, fmu_dir)}")
+                f"  {replay_command(out_dir, index, fmu_dir)}")
 
     tasks = build_tasks(campaign, fmus, header)
     Path(out_dir, RUNS_DIR).mkdir(parents=True, exist_ok=True)
@@ -95,8 +83,8 @@ def prepare(campaign: Campaign, out_dir: Path, fmus: FmuSet, fmu_dir: Path | Non
 
 
 def run_campaign(campaign: Campaign, out_dir: Path | None = None, fmu_dir: Path | None = None,
-                 workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
-                 progress: bool = True, report: bool = True, echo: Callable[[str], None] = print) -> CampaignOutcome:
+                 engine: EngineChoice = LOCAL_POOL, progress: bool = True, report: bool = True,
+                 echo: Callable[[str], None] = print) -> CampaignOutcome:
     """Run (or resume) ``campaign`` into ``out_dir`` (default ``results/sweeps/NAME``) on the chosen engine."""
     out_dir = Path(out_dir) if out_dir is not None else DEFAULT_SWEEPS / campaign.name
     fmus = load_fmus(fmu_dir)
@@ -107,20 +95,17 @@ def run_campaign(campaign: Campaign, out_dir: Path | None = None, fmu_dir: Path 
         outcome.kept = sorted(finished & set(range(campaign.runs)))
         pending = [task for task in tasks if task.index not in finished]
         if pending:
-            _execute(pending, table, outcome, fmus, workers, scheduler, dask_local, progress, echo)
+            _execute(pending, table, outcome, fmus, engine, progress, echo)
     if report:
-        from .report import write_summary
-
         outcome.summary = write_summary(out_dir, campaign)
     return outcome
 
 
 def _execute(tasks: list[RunTask], table: ResultsTable, outcome: CampaignOutcome, fmus: FmuSet,
-             workers: int | None, scheduler: str | None, dask_local: int | None, progress: bool,
-             echo: Callable[[str], None]) -> None:
+             choice: EngineChoice, progress: bool, echo: Callable[[str], None]) -> None:
     """Submit every task, append each row as its run finishes; on Ctrl-C record the runs in progress."""
     campaign = outcome.campaign
-    engine = make_engine(fmus, workers, scheduler, dask_local, jobs=len(tasks))
+    engine = choice.start(fmus, jobs=len(tasks))
     outcome.engine = engine.description
     echo(f"{campaign.name}: {campaign.runs} runs, {len(outcome.kept)} finished, {len(tasks)} to run on "
          f"{engine.description}; rows go to {outcome.table}")

@@ -226,7 +226,7 @@ def _output_property(index: int, name: str) -> property:
 class DeclaredSlave(Fmi2Slave):
     """Base of both FMUs: registers ``VARIABLES``, guards every entry point, and saves the full state.
 
-    A subclass implements :meth:`configure` (parameters to a new ``self.core``, or a list of problems) and
+    A subclass implements :meth:`build_core` (parameters to a new ``self.core``, or a list of problems) and
     :meth:`step` (one communication step). The core has the attributes named in ``OUTPUTS`` and JSON-safe
     ``snapshot()`` / ``restore(state)`` methods. ``STATE_ATTRIBUTES`` names the slave's own attributes,
     beyond the variables and the core, that the FMU's future depends on (saved with the FMU state).
@@ -287,11 +287,11 @@ class DeclaredSlave(Fmi2Slave):
         return set_value
 
     # --- hooks for subclasses -------------------------------------------------------------------------
-    def config(self) -> Any:
+    def core_config(self) -> Any:
         """The core's configuration from the present parameter values; it has a ``problems()`` list."""
         raise NotImplementedError
 
-    def configure(self) -> list[str]:
+    def build_core(self) -> list[str]:
         """Build the core from the parameter attributes; return the problems found (empty when valid)."""
         raise NotImplementedError
 
@@ -364,13 +364,13 @@ class DeclaredSlave(Fmi2Slave):
         return found
 
     def parameter_problems(self) -> list[str]:
-        """:meth:`configure` (which builds the core) when every parameter is in its declared range; else
+        """:meth:`build_core` when every parameter is in its declared range; else
         the configuration's own reasons, then the declared ranges they do not cover, and no core: a
         parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
         declared = self.range_problems()
         if not declared:
-            return self.configure()
-        found = self.config().problems()
+            return self.build_core()
+        found = self.core_config().problems()
         covered = {problem.split(" = ", 1)[0] for problem in found}
         return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
 
@@ -447,7 +447,7 @@ class DeclaredSlave(Fmi2Slave):
         self.in_initialization = state.get("in_initialization", False)
         self.initial_outputs_stale = True
         if "core" in state:
-            if self.configure():
+            if self.build_core():
                 self.failure = "restored state has invalid parameters"
             else:
                 self.core.restore(state["core"])

@@ -1,6 +1,6 @@
 """``tras-cosim sweep`` end to end on the tests' tiny campaign (6 runs of 12 s, two of them with an
 impossible negative mass): the local pool, a Dask LocalCluster on loopback giving identical rows, failed
-runs recorded, replay recipes, resume after a partial table and after Ctrl-C, and extending a campaign."""
+runs recorded, replay commands, resume after a partial table and after Ctrl-C, and extending a campaign."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ from cosim.analysis.metrics import PAPER_CLAIMS, tracking_metrics
 from cosim.cli import main
 from cosim.run.results_io import read_run
 from cosim.sweep.campaign import load_campaign, with_runs
+from cosim.sweep.engines import EngineChoice
 from cosim.sweep.fmus import load_fmus
 from cosim.sweep.runner import build_tasks, run_campaign
 from cosim.sweep.table import CLAIM_COLUMNS, METRIC_COLUMNS, format_cell, read_rows
@@ -80,13 +81,13 @@ def test_the_local_pool_records_every_run_and_goes_on_past_failed_ones(local: tu
 
 def test_a_dask_local_cluster_gives_the_local_pools_rows(local: tuple[Path, str], fmus: Path,
                                                           tmp_path: Path) -> None:
-    outcome = run_campaign(load_campaign(TINY), tmp_path / "dask", fmu_dir=fmus, dask_local=2, progress=False,
-                           report=False, echo=lambda _: None)
+    outcome = run_campaign(load_campaign(TINY), tmp_path / "dask", fmu_dir=fmus, engine=EngineChoice(dask_local=2),
+                           progress=False, report=False, echo=lambda _: None)
     assert outcome.engine.startswith("Dask LocalCluster on 127.0.0.1") and sorted(outcome.ran) == list(range(6))
     assert rows_by_index(tmp_path / "dask") == rows_by_index(local[0])
 
 
-def test_the_recipe_replays_a_row_exactly_through_the_master(local: tuple[Path, str], fmus: Path,
+def test_the_replay_command_replays_a_row_exactly_through_the_master(local: tuple[Path, str], fmus: Path,
                                                               tmp_path: Path) -> None:
     out, _ = local
     rows = rows_by_index(out)
@@ -111,8 +112,8 @@ def test_resume_runs_only_the_missing_runs(local: tuple[Path, str], fmus: Path, 
     lines = (out / "results.csv").read_text().splitlines(keepends=True)
     kept = {int(line.split(",")[0]) for line in lines[1:4]}
     (partial / "results.csv").write_text("".join(lines[:4]) + lines[4][:25])  # and a row torn by a crash
-    outcome = run_campaign(load_campaign(TINY), partial, fmu_dir=fmus, workers=2, progress=False, report=False,
-                           echo=lambda _: None)
+    outcome = run_campaign(load_campaign(TINY), partial, fmu_dir=fmus, engine=EngineChoice(workers=2),
+                           progress=False, report=False, echo=lambda _: None)
     assert outcome.kept == sorted(kept) and sorted(outcome.ran) == sorted(set(range(6)) - kept)
     assert rows_by_index(partial) == rows_by_index(out)
     before, after = rows_by_index(out, drop=()), rows_by_index(partial, drop=())
@@ -123,8 +124,8 @@ def test_raising_runs_extends_the_campaign_and_a_changed_one_is_refused(local: t
                                                                         tmp_path: Path) -> None:
     out = tmp_path / "extend"
     shutil.copytree(local[0], out)
-    outcome = run_campaign(with_runs(load_campaign(TINY), 7), out, fmu_dir=fmus, workers=1, progress=False,
-                           echo=lambda _: None)
+    outcome = run_campaign(with_runs(load_campaign(TINY), 7), out, fmu_dir=fmus, engine=EngineChoice(workers=1),
+                           progress=False, echo=lambda _: None)
     assert outcome.ran == [6] and len(outcome.kept) == 6
     assert "7 of 7 runs finished" in outcome.summary.read_text()
     changed = tmp_path / "changed.toml"
@@ -149,8 +150,8 @@ def test_ctrl_c_keeps_the_finished_rows_and_the_next_invocation_resumes(local: t
     assert re.search(r"interrupted: recording the \d runs already handed to workers", stdout), stdout
     done = set(rows_by_index(out))
     assert 1 <= len(done) < 6
-    outcome = run_campaign(load_campaign(TINY), out, fmu_dir=fmus, workers=2, progress=False, report=False,
-                           echo=lambda _: None)
+    outcome = run_campaign(load_campaign(TINY), out, fmu_dir=fmus, engine=EngineChoice(workers=2),
+                           progress=False, report=False, echo=lambda _: None)
     assert set(outcome.kept) == done and sorted(outcome.ran) == sorted(set(range(6)) - done)
     assert rows_by_index(out) == rows_by_index(local[0])
 

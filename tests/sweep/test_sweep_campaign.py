@@ -16,7 +16,7 @@ import pytest
 from cosim.cli import main
 from cosim.common.errors import ConfigError
 from cosim.sweep.campaign import load_campaign, parse_campaign, with_runs
-from cosim.sweep.engines import make_engine
+from cosim.sweep.engines import EngineChoice
 from cosim.sweep.errors import SweepError
 from cosim.sweep.fmus import FmuSet, load_fmus
 from cosim.sweep.resume import check_manifest, first_difference
@@ -211,9 +211,9 @@ def test_without_dask_a_dask_engine_is_one_clear_line(fmus: FmuSet, monkeypatch:
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed now raises ImportError
     with pytest.raises(SweepError, match=r"^the Dask engines need dask\[distributed\]: pip install "
                                          r"'tras-cosim\[cluster\]'$"):
-        make_engine(fmus, dask_local=2)
+        EngineChoice(dask_local=2).start(fmus)
     with pytest.raises(SweepError, match="--workers must be at least 1, got 0"):
-        make_engine(fmus, workers=0)
+        EngineChoice(workers=0)
 
 
 def test_the_local_engine_does_not_import_dask() -> None:
