@@ -1,6 +1,6 @@
 """The TRAS controller without FMI: EKF, integral sliding mode control, inverse thrust map, references.
 
-One call of :meth:`ControllerCore.sample` is one sample at time t (s), in the order of issue 3:
+One call of :meth:`ControllerCore.sample` is one sample at time t (s), in this order:
 
 1. the EKF corrects its estimate with the encoder angles;
 2. the control law computes the thrusts from the corrected estimate, disturbances included;
@@ -51,7 +51,7 @@ MIN_SAMPLE_TIME = MIN_TIME_STEP
 """s: the shortest sample time T_s."""
 MAX_SAMPLES_PER_STEP = 100_000
 """Samples one communication step may hold: a step of 100 s at the default 1 ms sample time, longer than
-the 60 s experiment; at about 50 us per sample (measured), at most about 5 s of work per step."""
+the 60 s experiment, so that the work of one call stays bounded."""
 MAX_COVARIANCE = 1e12
 """The largest entry of Q, R and P_0 (squared SI units): a standard deviation of 10^6 rad, rad/s or N.m
 already says 'unknown', and far larger ones overflow the EKF's products."""

@@ -33,7 +33,7 @@ ACTUATOR_STATES = {0: ("F_phi", "F_psi"), 1: ("omega_tail", "omega_main")}
 """The names of the two actuator states (tail, main) of each ``rotor_model``."""
 MAX_SUBSTEPS = 100_000
 """RK4 substeps one :meth:`PlantCore.advance` may take: a step of 100 s at the default 1 ms substep, longer
-than the 60 s experiment; at about 4 us per substep (measured), at most about 0.4 s of work per step."""
+than the 60 s experiment, so that the work of one call stays bounded."""
 MIN_SUBSTEP = MIN_TIME_STEP
 """s: the shortest ``max_substep``."""
 MAX_NOISE_STD = math.pi

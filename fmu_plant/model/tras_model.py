@@ -1,4 +1,4 @@
-"""Equations of motion of the TRAS: eqs. (8)-(14) of Butt and Aschemann, with ``ERRATA.md`` applied.
+"""Equations of motion of the TRAS: eqs. (8)-(14) of Butt and Aschemann, with the corrections of ``docs/errata.md``.
 
 This module is the single source of truth for the dynamics. The plant FMU integrates it, the controller's
 EKF and equivalent control use it, and the tests compare against it.

@@ -26,8 +26,9 @@ BAD_PARAMETER = "m_m"
 
 
 def bare_environment(**extra: str) -> dict[str, str]:
-    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder (which
-    may hold the distribution's python3: the interpreter recorded at build time is tried before it)."""
+    """The environment without what a plain pythonfmu FMU needs (libpython preloaded), PATH cut to the basic
+    tools' folder (which may hold the distribution's python3: the interpreter recorded at build time is tried
+    before it)."""
     environment = {k: v for k, v in os.environ.items()
                    if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "TRAS_COSIM_PYTHON", "VIRTUAL_ENV")}
     environment["PATH"] = str(Path(shutil.which("true") or "/bin/true").parent)

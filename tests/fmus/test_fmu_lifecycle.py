@@ -80,8 +80,8 @@ print(json.dumps(found), flush=True)
 
 def test_an_fmu_loaded_from_fresh_folders_again_and_again_keeps_at_most_one_copy_mapped(plant_fmu: Path,
                                                                               controller_fmu: Path) -> None:
-    """The C front unloads pythonfmu's library with itself: each load from a new folder used to leave a copy
-    of pythonfmu-export.so mapped, about 0.35 MiB per instantiation, for the life of the process."""
+    """The C front unloads pythonfmu's library with itself: a load from a new folder leaves no copy of
+    pythonfmu-export.so mapped (about 0.35 MiB each) for the life of the process."""
     done = subprocess.run([sys.executable, "-c", FRESH_FOLDERS, "12", str(plant_fmu), str(controller_fmu)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr

@@ -1,8 +1,7 @@
 """The controller's design for the rig's rotors (rotor_model = 1) on plants with the vendor's rotor dynamics.
 
-The paper's design (rotor_model = 0) is the reference the project started from: its trajectories on the
-paper's plant must not move, and on the rig's rotors it must fail the way the issue measured (that failure is
-why the rig design exists).
+The paper's design (rotor_model = 0) is the reference: its trajectories on the paper's plant are pinned to
+recorded ones, and on the rig's rotors it limit-cycles (that failure is why the rig design exists).
 """
 
 from __future__ import annotations
@@ -36,7 +35,7 @@ def metrics_of(scenario: Scenario) -> tuple[dict[str, float], dict[str, np.ndarr
 
 ROUND_OFF = 1e-9
 """The largest change allowed against the reference, in the columns' units (rad for the angles): the EKF
-written out for its structure (issue 13) sums in another order than the numpy form the reference was
+written out for its structure sums in another order than the numpy form the reference was
 recorded with (``docs/controller-design.md``, cost per sample); measured 4e-15 (paper) and 1.3e-14 (robust)."""
 
 
@@ -65,7 +64,7 @@ def test_the_rig_scenarios_meet_the_claims_with_margin(main_job: MainJob, name: 
 
 
 def test_the_papers_design_fails_on_the_rigs_rotors() -> None:
-    """rotor_model = 0 against a plant with rotor_model = 1: the limit cycle that issue 9 measured."""
+    """rotor_model = 0 against a plant with rotor_model = 1: a limit cycle with the PWM at its limits."""
     scenario = replace(load_scenario("paper"), stop_time=30.0).with_start_values("plant", {"rotor_model": 1})
     metrics, run = metrics_of(scenario)
     assert metrics["transient_max_phi"] > PAPER_CLAIMS[2].bound and metrics["steady_max_psi"] > 0.1
