@@ -17,6 +17,17 @@ SHARED = Path(__file__).resolve().parents[2] / "shared"
 """The read-only reference material beside the project (absent in a user's clone)."""
 
 
+SLOW_FIXTURES = {"main_job"}
+"""Fixtures that make a test slow by themselves: ``main_job`` builds both FMUs and runs the four 60 s scenarios."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The lanes: a test that uses a slow fixture is ``slow`` too (``pytest -m "not slow"`` is the fast lane)."""
+    for item in items:
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A session folder for FMUs built from the working tree (never the committed artifacts)."""

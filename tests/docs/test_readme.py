@@ -116,6 +116,7 @@ def quick(command: str) -> bool:
     return "--help" in words or (words[1:] in ([name] for name in RUN_AS_WRITTEN))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [c for c in commands() if quick(c)])
 def test_quick_readme_commands_run_as_written(command: str, capsys: pytest.CaptureFixture[str]) -> None:
     for arguments in variants(command):

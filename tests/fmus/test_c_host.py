@@ -18,6 +18,8 @@ from xml.etree import ElementTree as ET
 import fmpy
 import pytest
 
+pytestmark = pytest.mark.slow  # compiles a C host and runs both FMUs under valgrind
+
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi_host.c"
 SUPPRESSIONS = Path(__file__).parent / "c_host" / "valgrind.supp"
 MODELS = ("TrasPlant", "TrasController")

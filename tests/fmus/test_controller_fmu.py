@@ -263,6 +263,7 @@ def _python_loop(config: ControllerConfig, seconds: float) -> list[tuple[float, 
     return rows
 
 
+@pytest.mark.slow
 def test_both_fmus_close_the_loop_in_one_process_like_the_python_loop(plant_fmu: Path,
                                                                       controller_fmu: Path) -> None:
     seconds, t_on = 8.0, 1.0

@@ -10,6 +10,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 from cosim.run.fmu_instance import FMI2_OK, FmuInstance
 
 LEAK_CYCLES = 300
@@ -54,8 +56,10 @@ os._exit(0)  # pythonfmu's interpreter finalisation may crash at exit (see the t
 """
 
 
+@pytest.mark.slow
 def test_instantiating_again_and_again_does_not_grow_the_process(plant_fmu: Path, controller_fmu: Path) -> None:
-    # Each instantiation kept a private copy of the packages alive: 255 KiB (plant), 402 KiB (controller).
+    # A class made per instantiation would keep a private copy of the packages alive each time (about
+    # 255 KiB for the plant, 402 KiB for the controller).
     done = subprocess.run([sys.executable, "-c", RSS_PER_CYCLE, str(LEAK_CYCLES), str(plant_fmu), str(controller_fmu)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
@@ -78,6 +82,7 @@ print(json.dumps(found), flush=True)
 """
 
 
+@pytest.mark.slow
 def test_an_fmu_loaded_from_fresh_folders_again_and_again_keeps_at_most_one_copy_mapped(plant_fmu: Path,
                                                                               controller_fmu: Path) -> None:
     """The C front unloads pythonfmu's library with itself: a load from a new folder leaves no copy of
@@ -107,6 +112,7 @@ import os; os._exit(0)
 """
 
 
+@pytest.mark.slow
 def test_a_state_saved_in_one_process_continues_identically_in_a_fresh_one(controller_fmu: Path) -> None:
     start, steps = 0.0005, 300  # a sample grid half a sample off the default origin
     inputs = [(start + k * 1e-3, 0.01 * k / steps, -0.49 + 0.2 * k / steps) for k in range(2 * steps)]

@@ -25,6 +25,8 @@ from cosim.common.paths import PROJECT_ROOT
 from cosim.sweep.campaign import CAMPAIGN_DIR
 from cosim.system.scenario import builtin_scenarios
 
+pytestmark = pytest.mark.slow  # builds and installs a wheel
+
 PACKAGES = ("cosim", "fmu_plant", "fmu_controller")
 ARTIFACTS = ("TrasPlant.fmu", "TrasController.fmu", "TrasClosedLoop.ssp")
 JUNK = shutil.ignore_patterns(".git", "__pycache__", "*.pyc", "*.egg-info", "build", "dist", "results", ".*_cache")

@@ -55,6 +55,7 @@ def test_model_description_declares_what_the_issue_asks(plant: FmuInstance) -> N
     assert int(plant.variable("encoder_counts").start) == 4096
 
 
+@pytest.mark.slow
 def test_open_loop_matches_an_independent_dop853_integration(plant: FmuInstance) -> None:
     def u_main(t):
         return 0.35 + 0.25 * math.sin(2 * math.pi * 0.4 * t)
@@ -91,6 +92,7 @@ def _trajectory(plant: FmuInstance, t0: float, t1: float) -> list[tuple[float, .
     return rows
 
 
+@pytest.mark.slow
 def test_state_restore_and_serialization_repeat_bit_identically(plant: FmuInstance) -> None:
     start(plant, {"noise_std_phi": 1e-3, "noise_std_psi": 2e-3, "noise_seed": 42, "tau_main": 0.3})
     _trajectory(plant, 0.0, 10.0)

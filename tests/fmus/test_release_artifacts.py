@@ -20,6 +20,8 @@ from cosim.build.ssp import SSP_NAME, write_ssp
 from cosim.common.paths import PROJECT_ROOT
 from cosim.tools.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check
 
+pytestmark = pytest.mark.slow  # builds every artifact twice
+
 COMMITTED = PROJECT_ROOT / "artifacts"
 REBUILD = "run 'tras-cosim build' and commit artifacts/"
 

@@ -142,6 +142,7 @@ def test_the_controllers_rotor_model_refuses_gains_its_sample_cannot_follow() ->
                         "lags of at least 0.001 s)"]
 
 
+@pytest.mark.slow
 def test_the_plant_fmu_matches_an_independent_integration_of_the_vendors_model(plant_fmu: Path) -> None:
     def u_main(t):
         return 0.4 + 0.35 * math.sin(2 * math.pi * 0.3 * t)

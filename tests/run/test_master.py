@@ -30,6 +30,7 @@ def fmus(plant_fmu: Path, controller_fmu: Path) -> Path:
     return plant_fmu.parent
 
 
+@pytest.mark.slow
 def test_gauss_seidel_cosimulation_equals_the_plain_python_loop(fmus: Path) -> None:
     scenario = replace(load_scenario("robust"), stop_time=12.0)  # noise, perturbed plant, active controller
     cosim = run_scenario(scenario, fmu_dir=fmus)
@@ -40,6 +41,7 @@ def test_gauss_seidel_cosimulation_equals_the_plain_python_loop(fmus: Path) -> N
     assert np.ptp(plain["plant.psi"]) > 0.3  # the pitch really moved
 
 
+@pytest.mark.slow
 def test_jacobi_delays_the_pwm_by_exactly_one_sample(fmus: Path) -> None:
     scenario = replace(load_scenario("paper"), stop_time=12.0, start_values={"plant": {"encoder_counts": 0}})
     runs = {c: run_scenario(replace(scenario, coupling=c), fmu_dir=fmus) for c in ("gauss-seidel", "jacobi")}
@@ -70,6 +72,7 @@ def test_scenarios_meet_the_papers_claims(main_job: MainJob, name: str) -> None:
         assert (folder / f"{figure}.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_run_without_steady_state_says_which_claims_do_not_apply(fmus: Path, tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture[str]) -> None:
     scenario = tmp_path / "short.toml"  # the paper's start: the pitch moves at 6-10 s, the azimuth at 12-17 s

@@ -20,6 +20,8 @@ from cosim.run.results_io import read_run
 from cosim.system.description import load_system
 from cosim.system.scenario import Scenario, load_scenario
 
+pytestmark = pytest.mark.slow  # runs 30-60 s scenarios
+
 REFERENCE = Path(__file__).parents[1] / "data" / "reference_trajectories.npz"
 """``paper`` and ``robust`` before the rotor model existed (every 100th step of the 60 s runs)."""
 RIG_SCENARIOS = ("paper-rig", "robust-rig")

@@ -49,6 +49,7 @@ def _whole_rows(csv: Path) -> np.ndarray:
 
 
 # --- Ctrl-C ---------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_ctrl_c_exits_130_keeping_whole_rows_and_the_report_says_the_run_is_partial(fmus: Path,
                                                                                      tmp_path: Path) -> None:
     scenario = tmp_path / "long.toml"
@@ -146,6 +147,7 @@ def test_a_divergence_is_one_line_and_run_json_is_written(fmus: Path, tmp_path: 
     assert caught.value.result.steps == meta["steps"] and len(caught.value.result.data) == meta["steps"] + 1
 
 
+@pytest.mark.slow
 def test_a_time_grid_that_cannot_advance_is_refused_at_once(fmus: Path, tmp_path: Path) -> None:
     scenario = tmp_path / "far.toml"
     scenario.write_text("start_time = 1e300\nstop_time = 2e300\n")
@@ -166,6 +168,7 @@ time.sleep(600)
 """
 
 
+@pytest.mark.slow
 def test_extraction_folders_of_a_killed_process_are_removed_by_the_next_instance(
         fmus: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     fmu_paths = [str(fmus / "TrasPlant.fmu"), str(fmus / "TrasController.fmu")]

@@ -27,6 +27,8 @@ from cosim.sweep.runner import build_tasks, run_campaign
 from cosim.sweep.table import CLAIM_COLUMNS, METRIC_COLUMNS, format_cell, read_rows
 from cosim.sweep.worker import release, run_task
 
+pytestmark = pytest.mark.slow  # runs campaigns on process pools and Dask
+
 DATA = Path(__file__).resolve().parents[1] / "data"
 TINY = DATA / "sweep-tiny.toml"
 FAILING = {2, 4}

@@ -216,6 +216,7 @@ def test_without_dask_a_dask_engine_is_one_clear_line(fmus: FmuSet, monkeypatch:
         EngineChoice(workers=0)
 
 
+@pytest.mark.slow
 def test_the_local_engine_does_not_import_dask() -> None:
     code = ("import sys, cosim.cli, cosim.sweep.runner, cosim.sweep.report, cosim.bench.sweep; "
             "sys.exit(any(m.split('.')[0] in ('dask', 'distributed') for m in sys.modules))")

@@ -21,6 +21,7 @@ SHORT_RUN = "stop_time = 9.0\n[start_values.plant]\nencoder_counts = 4096\n"
 """The paper's start, 9 s: the pitch moves at 6-10 s, so the transient claims apply and the steady ones not."""
 
 
+@pytest.mark.slow
 def test_a_short_run_leaves_its_steady_state_claims_empty(plant_fmu: Path, controller_fmu: Path) -> None:
     row = run_task(RunTask(0, SHORT_RUN, {}, math.pi), plant_fmu.parent)
     release()

@@ -61,18 +61,21 @@ def rows(path: Path) -> list[dict[str, str]]:
         return [{k.strip(): v.strip() for k, v in row.items()} for row in csv.DictReader(stream)]
 
 
+@pytest.mark.slow
 def test_libcosim_command(checkout: Path) -> None:
     assert run_block("libcosim", checkout).stdout.strip().splitlines()[-1] == "True"
     plant = rows(next((checkout / "results" / "libcosim").glob("plant_*.csv")))
     assert len(plant) == 2001 and float(plant[-1]["Time"]) == 2.0 and plant[-1]["encoder_counts"] == "4096"
 
 
+@pytest.mark.slow
 def test_ecos_command(checkout: Path) -> None:
     run_block("ecos", checkout)
     table = rows(checkout / "results" / "ecos" / "TrasClosedLoop.csv")
     assert len(table) == 2001 and table[-1]["iterations"] == "2000"
 
 
+@pytest.mark.slow
 def test_ecos_command_line_program(checkout: Path) -> None:
     run_block("ecos-cli", checkout)
     assert os.access(checkout / ".local" / "bin" / "ecos", os.X_OK)
@@ -83,6 +86,7 @@ def test_ecos_command_line_program(checkout: Path) -> None:
         assert table[-1]["plant::phi[REAL]"] == rows(in_process)[-1]["plant::phi[REAL]"]
 
 
+@pytest.mark.slow
 def test_one_command_compares_every_tool(checkout: Path, capsys: pytest.CaptureFixture) -> None:
     for tool in ("libcosim", "ecos"):
         if unavailable(tool):

@@ -25,6 +25,8 @@ from cosim.tools.libcosim_ecos import (
     unavailable,
 )
 
+pytestmark = pytest.mark.slow  # runs the closed loop in libcosim and ECOS
+
 STOP = 20.0
 
 

@@ -267,6 +267,7 @@ def test_ekf_converges_to_the_rates_and_the_injected_torques() -> None:
         assert np.max(np.abs(late[:, column] / torque - 1.0)) < 0.05
 
 
+@pytest.mark.slow
 def test_ekf_with_4096_count_encoders_estimates_the_torques_within_5_percent() -> None:
     rows = _ekf_on_plant_data(encoder_counts=4096, seconds=12.0)
     late = rows[rows[:, 0] >= 2.0]
@@ -325,6 +326,7 @@ class _TwinFilters:
         self._compare()
 
 
+@pytest.mark.slow
 def test_structured_ekf_equals_the_dense_numpy_form_on_random_inputs() -> None:
     rng = np.random.default_rng(13)
     for trial in range(20):
@@ -342,6 +344,7 @@ def test_structured_ekf_equals_the_dense_numpy_form_on_random_inputs() -> None:
         assert twin.worst < 1e-11, trial  # round-off, amplified by the random P's condition
 
 
+@pytest.mark.slow
 def test_structured_ekf_equals_the_dense_numpy_form_in_the_closed_loop() -> None:
     config = ControllerConfig(t_on=0.5, phi_moves=(Move(1.5, 0.6, 1.5),), psi_moves=(Move(1.0, 0.1, 1.5),))
     plant = PlantCore(PlantConfig(tau_main=0.05, noise_std_phi=1e-3, noise_std_psi=1e-3))

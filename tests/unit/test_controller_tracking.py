@@ -17,6 +17,8 @@ from fmu_controller.controller import ControllerConfig, ControllerCore
 from fmu_plant.model.parameters import DEFAULTS
 from fmu_plant.plant import PlantConfig, PlantCore
 
+pytestmark = pytest.mark.slow  # closes the loop over whole scenarios in Python
+
 TS = DEFAULTS.sample_time
 DURATION = 60.0
 

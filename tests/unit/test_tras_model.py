@@ -49,6 +49,7 @@ def test_without_thrust_the_beam_stays_exactly_at_rest() -> None:
     assert abs(core.phi) < 1e-12 and abs(core.dphi) < 1e-12 and abs(core.dpsi) < 1e-12
 
 
+@pytest.mark.slow
 def test_with_u_zero_the_beam_stays_at_the_rest_angle_within_the_tables_zero_offset() -> None:
     """The vendor table gives a few 1e-5 N at u = 0; the beam settles where that offset predicts."""
     core = PlantCore(PlantConfig(encoder_counts=0))
@@ -124,6 +125,7 @@ def test_any_step_size_gives_the_same_trajectory() -> None:
     assert irregular.phi == pytest.approx(reference.phi, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_encoder_quantises_and_adds_seeded_noise() -> None:
     q = 2 * math.pi / 4096
     core = PlantCore(PlantConfig(noise_std_phi=2e-3, noise_std_psi=1e-3, noise_seed=7))
