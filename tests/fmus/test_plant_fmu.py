@@ -155,6 +155,7 @@ def test_impossible_parameter_is_reported_at_initialisation(plant: FmuInstance, 
     assert plant.last_problem() == "fmi2DoStep: not allowed in state Error"
 
 
+@pytest.mark.slow
 def test_the_declared_limits_are_the_enforced_ones(plant: FmuInstance) -> None:
     declared = {v.name: (v.min, v.max) for v in plant.model_description.modelVariables}
     assert declared["max_substep"] == (repr(MIN_SUBSTEP), None) and MIN_SUBSTEP == 1e-6

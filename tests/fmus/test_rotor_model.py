@@ -35,6 +35,7 @@ def settle(rotor: RotorDynamics, u: float, w: float, seconds: float, h: float = 
     return w
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["main", "tail"])
 @pytest.mark.parametrize("u", PWMS)
 def test_the_speed_settles_at_the_static_speed_of_the_pwm(name: str, u: float) -> None:

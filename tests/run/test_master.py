@@ -41,6 +41,19 @@ def test_gauss_seidel_cosimulation_equals_the_plain_python_loop(fmus: Path) -> N
     assert np.ptp(plain["plant.psi"]) > 0.3  # the pitch really moved
 
 
+
+@pytest.mark.parametrize("name", ["robust", "robust-rig"])
+def test_a_short_cosimulation_equals_the_plain_python_loop_bit_for_bit(fmus: Path, name: str) -> None:
+    """Half a second after the controller's activation, on both designs: the same doubles, not only close."""
+    scenario = replace(load_scenario(name), stop_time=5.5)
+    cosim = run_scenario(scenario, fmu_dir=fmus)
+    plain = run_monolithic(scenario)
+    assert cosim.columns == list(plain)
+    for column in cosim.columns:
+        assert np.array_equal(cosim.column(column), plain[column]), column
+    assert np.ptp(plain["controller.u_main"]) > 0.01  # the controller acted
+
+
 @pytest.mark.slow
 def test_jacobi_delays_the_pwm_by_exactly_one_sample(fmus: Path) -> None:
     scenario = replace(load_scenario("paper"), stop_time=12.0, start_values={"plant": {"encoder_counts": 0}})

@@ -32,6 +32,7 @@ def test_cli_prints_one_export_per_variable(capsys: pytest.CaptureFixture) -> No
     assert [line.split("=", 1)[0] for line in lines] == [f"export {name}" for name in NAMES]
 
 
+@pytest.mark.slow
 def test_eval_in_a_shell_sets_exactly_the_environment(tmp_path: Path) -> None:
     command = " ".join(tras_cosim_command())
     script = f'eval "$({command} env)" && "{sys.executable}" -c "import json, os; print(json.dumps(dict(os.environ)))"'
