@@ -26,11 +26,11 @@ from xml.etree import ElementTree as ET
 from pythonfmu import FmuBuilder
 
 from ..common.archive import read_zip, reproducible_zip
+from ..common.paths import build_dir
 from . import fmu_recipes
 from .fmu_recipes import RECIPES, FmuRecipe
 from .front_builder import add_front
 from .ssp import write_ssp
-from ..common.paths import build_dir
 from .units import UNIT_EXPONENTS
 
 ENTRY_DIR = Path(__file__).resolve().parent / "entry"

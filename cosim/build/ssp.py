@@ -39,9 +39,9 @@ from pyssp_standard.unit import BaseUnit, Unit, Units
 from ..common.archive import open_archive, reproducible_zip
 from ..common.errors import ConfigError
 from ..common.paths import artifacts_dir
+from ..system.description import SystemDescription, load_system
 from ..system.scenario import Scenario, load_scenario
 from ..system.scenario_check import check_scenario
-from ..system.description import SystemDescription, load_system
 
 SSP_NAME = "TrasClosedLoop.ssp"
 SSD_NAME = "SystemStructure.ssd"
