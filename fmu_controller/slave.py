@@ -185,13 +185,19 @@ class ControllerSlave(DeclaredSlave):
         self.start_time = float(start_time)
 
     def configure(self) -> list[str]:
+        """The core, its EKF started from the encoder inputs (0 in place of a non-finite one: initialisation
+        refuses those, and a restored state overwrites the estimate)."""
         config = self.config()
         problems = config.problems()
-        problems += [f"input {name} = {getattr(self, name)!r} at exitInitializationMode: must be finite"
-                     for name in ("phi_m", "psi_m") if not math.isfinite(getattr(self, name))]
         if not problems:
-            self.core = ControllerCore(config, self.phi_m, self.psi_m, self.omega_main, self.omega_tail)
+            phi_m, psi_m = (value if math.isfinite(value) else 0.0 for value in (self.phi_m, self.psi_m))
+            self.core = ControllerCore(config, phi_m, psi_m, self.omega_main, self.omega_tail)
         return problems
+
+    def initial_input_problems(self) -> list[str]:
+        """The EKF starts from phi_m, psi_m at exitInitializationMode: they must be finite then."""
+        return [f"input {name} = {getattr(self, name)!r} at exitInitializationMode: must be finite"
+                for name in ("phi_m", "psi_m") if not math.isfinite(getattr(self, name))]
 
     def divergence(self) -> str:
         return (f"the EKF estimate diverged, with the encoder inputs phi_m = {self.phi_m:.6g} rad and "

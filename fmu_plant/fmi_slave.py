@@ -30,6 +30,7 @@ Python call, doStep, instead of three.
 from __future__ import annotations
 
 import ctypes
+import json
 import math
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
@@ -172,6 +173,14 @@ class _Accessors:
             return names
 
 
+STATE_FORMAT = 1
+"""The format version of the FMU state's content (the dict of :meth:`DeclaredSlave._get_fmu_state`)."""
+
+
+class StateRefused(ValueError):
+    """An FMU state this slave cannot restore: the message names the problem."""
+
+
 SHARE_VR = 0x7FFFFF00
 """The first of the three value references the C front uses to offer its buffer (no variable has them)."""
 SHARE_ACK = -1.0
@@ -292,8 +301,14 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def configure(self) -> list[str]:
-        """Build the core from the parameter attributes; return the problems found (empty when valid)."""
+        """Build the core from the parameter attributes; return the problems found (empty when valid). The
+        inputs may be anything here (a restored state's may be non-finite): :meth:`initial_input_problems`
+        checks the ones initialisation uses."""
         raise NotImplementedError
+
+    def initial_input_problems(self) -> list[str]:
+        """The inputs that initialisation uses and cannot take, each as 'input name = value: reason'."""
+        return []
 
     def step(self, current_time: float, step_size: float) -> None:
         """Advance the core over one communication step; raise :class:`SlaveFailure` to discard it."""
@@ -369,7 +384,7 @@ class DeclaredSlave(Fmi2Slave):
         parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
         declared = self.range_problems()
         if not declared:
-            return self.configure()
+            return self.configure() + self.initial_input_problems()
         found = self.config().problems()
         covered = {problem.split(" = ", 1)[0] for problem in found}
         return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
@@ -431,23 +446,91 @@ class DeclaredSlave(Fmi2Slave):
             if not math.isfinite(value):
                 raise SlaveFailure(f"output {name} = {value!r} at t = {time:.6g} s: {self.divergence()}")
 
+    # --- FMU states: the whole state, and nothing restored that this slave did not save --------------------
     def _get_fmu_state(self) -> dict[str, Any]:
-        state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
-                                 "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
-                                 "initialized": self.initialized, "in_initialization": self.in_initialization,
-                                 "failure": self.failure}
-        if self.initialized and self.failure is None:
-            state["core"] = self.core.snapshot()
-        return state
+        """Everything a later step depends on: the variables (inputs and outputs included), the attributes in
+        ``STATE_ATTRIBUTES``, the initialisation flags, the failure that makes every step Discard, and the core.
+        A failure to take it is logged as an error (the front then returns fmi2Error), never raised."""
+        try:
+            state: dict[str, Any] = {
+                "format": STATE_FORMAT, "model": type(self).__name__,
+                "variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
+                "initialized": self.initialized, "in_initialization": self.in_initialization,
+                "failure": self.failure}
+            if self.initialized and self.failure is None:
+                state["core"] = self.core.snapshot()
+            return state
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.log(f"the FMU state could not be taken: {type(error).__name__}: {error}", Fmi2Status.error)
+            return {"refused": "taken when the slave could not save its state"}
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        for name, value in (state["variables"] | state.get("attributes", {})).items():
-            setattr(self, name, value)
-        self.initialized, self.failure = state["initialized"], state["failure"]
-        self.in_initialization = state.get("in_initialization", False)
-        self.initial_outputs_stale = True
-        if "core" in state:
-            if self.configure():
-                self.failure = "restored state has invalid parameters"
-            else:
+        """Restore a state of :meth:`_get_fmu_state`, whole or not at all: a state of another shape is logged as
+        an error naming the problem (the front then returns fmi2Error) and leaves the slave as it was. Inputs
+        are not checked here: the step that uses them does that, as it would have in the saved instance."""
+        kept, published = dict(self.__dict__), self._published[:]
+        try:
+            self.state_problem(state)
+            for name, value in (state["variables"] | state["attributes"]).items():
+                setattr(self, name, value)
+            self.initialized, self.failure = state["initialized"], state["failure"]
+            self.in_initialization = state["in_initialization"]
+            self.initial_outputs_stale = True
+            if "core" in state:
+                problems = self.configure()
+                if problems:
+                    raise StateRefused("its parameters are invalid: " + "; ".join(problems))
                 self.core.restore(state["core"])
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.__dict__.clear()
+            self.__dict__.update(kept)
+            self._published[:] = published
+            reason = str(error) if isinstance(error, StateRefused) else f"{type(error).__name__}: {error}"
+            self.log(f"the FMU state is not one of {type(self).__name__}'s, format {STATE_FORMAT}: {reason}; "
+                     "nothing was restored", Fmi2Status.error)
+
+    def state_problem(self, state: Any) -> None:
+        """A :class:`StateRefused` naming the first way in which ``state`` is not a state of this slave."""
+        if not isinstance(state, dict):
+            raise StateRefused(f"it is {type(state).__name__}, not a dict")
+        if "refused" in state:
+            raise StateRefused(str(state["refused"]))
+        expected = {"format", "model", "variables", "attributes", "initialized", "in_initialization", "failure"}
+        if state.get("initialized") is True and state.get("failure") is None:
+            expected.add("core")
+        if set(state) != expected:
+            raise StateRefused(f"its keys are {sorted(state)}, expected {sorted(expected)}")
+        if state["format"] != STATE_FORMAT or state["model"] != type(self).__name__:
+            raise StateRefused(f"it is format {state['format']!r} of {state['model']!r}")
+        for key in ("initialized", "in_initialization"):
+            if not isinstance(state[key], bool):
+                raise StateRefused(f"{key} = {state[key]!r}: must be true or false")
+        if not (state["failure"] is None or isinstance(state["failure"], str)):
+            raise StateRefused(f"failure = {state['failure']!r}: must be null or a string")
+        variables, attributes = state["variables"], state["attributes"]
+        if not isinstance(variables, dict) or set(variables) != {v.name for v in self.VARIABLES}:
+            raise StateRefused("its variables are not this FMU's")
+        for var in self.VARIABLES:
+            value = variables[var.name]
+            kind = {"Boolean": (bool,), "Integer": (int,), "Real": (int, float)}[var.type_name]
+            if not isinstance(value, kind) or (var.type_name != "Boolean" and isinstance(value, bool)):
+                raise StateRefused(f"{var.name} = {value!r}: must be {var.type_name.lower()}")
+        if not isinstance(attributes, dict) or set(attributes) != set(self.STATE_ATTRIBUTES):
+            raise StateRefused(f"its attributes are not {list(self.STATE_ATTRIBUTES)}")
+        if "core" in state and not isinstance(state["core"], dict):
+            raise StateRefused("its core state is not a dict")
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        """JSON (shortest round-trip reprs: every double comes back bit for bit; NaN and infinities too)."""
+        return json.dumps(state).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
+        """The state of :meth:`_fmu_state_to_bytes`, or a refusal naming the problem, which
+        :meth:`_set_fmu_state` reports: never an exception (pythonfmu would make it fmi2Fatal)."""
+        try:
+            return json.loads(state.decode("utf-8"))
+        except Exception as error:  # noqa: BLE001 - not JSON, too deep, ...: refused, never raised
+            return {"refused": f"its bytes are no JSON: {type(error).__name__}: {error}"}

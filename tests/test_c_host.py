@@ -2,8 +2,8 @@
 FMU's binary with dlopen and nothing exported (no LD_PRELOAD, PYTHONHOME, PYTHONPATH or TRAS_COSIM_PYTHON;
 PATH cut to the folder of the basic tools), so the FMU's own front finds and starts Python. It runs what
 the FMU Compliance Checker runs (``-k cs -h 0.001 -s 10``: its added-up clock takes a 10 001st step),
-every misuse of the FMI API with its expected status, and a short run under valgrind memcheck, which must
-report nothing and exit 0."""
+every misuse of the FMI API with its expected status (broken FMU states included), fmi2Fatal on a copy of the
+FMU whose Python step raises, and a short run under valgrind memcheck, which must report nothing and exit 0."""
 
 from __future__ import annotations
 
@@ -98,6 +98,25 @@ def test_every_misuse_gets_its_status_and_the_host_survives(host: Path, unpacked
     assert "fmi2DoStep: not allowed in state Terminated" in done.stderr
     assert f"fmi2SetReal: value reference 4294967295 is not a variable of {model}" in done.stderr
     assert f"invalid parameters: {BAD_PARAMETER} = -1.0" in done.stderr
+    assert "fmi2DeSerializeFMUstate: the bytes' CRC32 is" in done.stderr
+
+
+FORCED_FATAL = '        raise BaseException("a fatal error forced by the test")  # no slave catches it\n'
+"""The line put first into the slave base's do_step, in a copy of an FMU (the front is the same binary)."""
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_after_fmi2fatal_every_call_is_fatal_and_nothing_reaches_python(host: Path, unpacked: dict[str, Path],
+                                                                         model: str, tmp_path: Path) -> None:
+    folder = tmp_path / model
+    shutil.copytree(unpacked[model], folder)
+    slave = folder / "resources" / "fmu_plant" / "fmi_slave.py"
+    head = "    def do_step(self, current_time: float, step_size: float) -> bool:\n"
+    assert head in slave.read_text()
+    slave.write_text(slave.read_text().replace(head, head + FORCED_FATAL))
+    done = run_host(host, folder, model, "fatal", references(folder)["reals"])
+    assert done.returncode == 0 and done.stdout.endswith(" checks, 0 failures\n"), done.stdout + done.stderr
+    assert "a fatal error forced by the test" in done.stderr
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")

@@ -183,8 +183,10 @@ def test_an_estimate_that_diverges_inside_a_multi_sample_step_is_named_too(contr
     """Steps of 5 samples: the estimate is NaN before the step ends and reaches the thrust tables."""
     start(controller, {"t_on": 0.0})
     controller.set({"phi_m": 1e300})
-    statuses = [controller.do_step(k * 5 * TS, 5 * TS) for k in range(3)]
-    assert FMI2_DISCARD in statuses
+    statuses = [controller.do_step(0.0, 5 * TS)]
+    while statuses[-1] == FMI2_OK and len(statuses) < 3:
+        statuses.append(controller.do_step(len(statuses) * 5 * TS, 5 * TS))
+    assert statuses[-1] == FMI2_DISCARD
     assert "the EKF estimate diverged" in controller.last_problem(), controller.last_problem()
 
 

@@ -27,6 +27,7 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -245,6 +246,11 @@ typedef struct Instance {
     double *shared;               /* the values shared with the Python slave (SHARED_HEADER + inputs + outputs) */
     int sharing;                  /* the slave took the buffer: its input slots mirror the slave's inputs */
     int outputs_fresh;            /* the output slots are the slave's outputs (set by a doStep, until a change) */
+    double time;                  /* the last successful time: the start time, then the end of each step that
+                                     succeeded, or a restored state's; the next fmi2DoStep must start here */
+    int capturing;                /* keep the model's Error messages in model_error instead of sending them */
+    char model_error[512];        /* the last Error message the model logged while capturing */
+    char guid[64];                /* this FMU's GUID (resources/fmu_guid.txt) */
 } Instance;
 
 static Instance *live;
@@ -307,6 +313,10 @@ static void inner_logger(fmi2ComponentEnvironment environment, fmi2String instan
         in->logged = status;
     }
     const char *text_category = category != NULL ? category : "logAll";
+    if (in->capturing && status >= fmi2Error) {
+        snprintf(in->model_error, sizeof in->model_error, "%s", message != NULL ? message : "");
+        return;
+    }
     if (wanted(in, status, text_category)) {
         send(in, status, text_category, message != NULL ? message : "");
     }
@@ -609,6 +619,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     in->relay.componentEnvironment = in;
     in->logging_on = loggingOn;
     in->state = INSTANTIATED;
+    snprintf(in->guid, sizeof in->guid, "%s", guid);
     in->inner = inner.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &in->relay, visible,
                                   fmi2True);
     if (in->inner == NULL) {
@@ -678,12 +689,32 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 }
 
 /* --- FMI 2.0: the state machine ------------------------------------------------------------------------------- */
+/* The largest |startTime| (s): there a double still resolves a microsecond (the shortest sample time and
+   substep) to about 1e-7 s. */
+#define MAX_START_TIME 1e9
+
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     BEGIN("fmi2SetupExperiment", MASK_SetupExperiment)
+    if (!(startTime >= -MAX_START_TIME && startTime <= MAX_START_TIME)) {
+        return fail(in, "fmi2SetupExperiment: startTime = %.17g s: must be finite and within +-%g s", startTime,
+                    MAX_START_TIME);
+    }
+    if (stopTimeDefined && !(stopTime >= startTime && isfinite(stopTime))) {
+        return fail(in, "fmi2SetupExperiment: stopTime = %.17g s: must be finite and not below startTime = %.17g s",
+                    stopTime, startTime);
+    }
+    if (toleranceDefined && !(tolerance > 0.0 && isfinite(tolerance))) {
+        return fail(in, "fmi2SetupExperiment: tolerance = %.17g: must be positive and finite (toleranceDefined is "
+                    "true)", tolerance);
+    }
     FORWARD(in, 1)
-    return settle(in, inner.SetupExperiment(in->inner, toleranceDefined, tolerance, startTime, stopTimeDefined,
-                                            stopTime));
+    fmi2Status status = settle(in, inner.SetupExperiment(in->inner, toleranceDefined, tolerance, startTime,
+                                                         stopTimeDefined, stopTime));
+    if (status <= fmi2Warning) {
+        in->time = startTime;
+    }
+    return status;
 }
 
 /* After a call that moves the instance to state: there, unless pythonfmu returned status above Warning. */
@@ -723,14 +754,36 @@ fmi2Status fmi2Reset(fmi2Component c) {
     fmi2Status status = inner.Reset(in->inner);
     if (status <= fmi2Warning) {
         in->state = INSTANTIATED;
+        in->time = 0.0; /* until fmi2SetupExperiment says otherwise, as at instantiation */
         status = share(in); /* pythonfmu made a new Python slave */
     }
     return settle(in, status);
 }
 
+/* Whether a host's communication point is the FMU's time: equal to a relative 1e-9 of the larger of the two and
+   of the step size (a host that adds steps up, or multiplies them, differs by rounding only). */
+#define TIME_TOLERANCE 1e-9
+
+static double magnitude(double x) {
+    return x < 0.0 ? -x : x;
+}
+
+static int same_time(double host, double own, double step) {
+    double scale = magnitude(host) > magnitude(own) ? magnitude(host) : magnitude(own);
+    if (isfinite(step) && magnitude(step) > scale) {
+        scale = magnitude(step);
+    }
+    return magnitude(host - own) <= TIME_TOLERANCE * scale; /* false for NaN */
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     BEGIN("fmi2DoStep", MASK_DoStep)
+    if (!same_time(currentCommunicationPoint, in->time, communicationStepSize)) {
+        return fail(in, "fmi2DoStep: currentCommunicationPoint = %.17g s is not where the FMU is: its last successful "
+                    "time is %.17g s (the start time, the end of the last step that succeeded, or the restored "
+                    "state's)", currentCommunicationPoint, in->time);
+    }
     in->outputs_fresh = 0;
     if (in->sharing) {
         in->shared[OUTPUTS_WRITTEN] = 0.0; /* the slave takes newer inputs itself */
@@ -738,6 +791,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     fmi2Status status = settle(in, inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
                                                 noSetFMUStatePriorToCurrentPoint));
     in->outputs_fresh = in->sharing && status <= fmi2Warning && in->shared[OUTPUTS_WRITTEN] != 0.0;
+    if (status <= fmi2Warning) {
+        in->time = currentCommunicationPoint + communicationStepSize;
+    }
     return status;
 }
 
@@ -783,23 +839,125 @@ SETTER(Boolean, BOOLEAN, fmi2Boolean, 0, (void)status)
 SETTER(String, STRING, fmi2String, 0, (void)status)
 
 /* --- FMI 2.0: FMU states -------------------------------------------------------------------------------------- */
-/* A saved state: pythonfmu's, with the front's state at the time, so that restoring it restores both. */
-typedef struct {
-    uint32_t magic;
+/* A saved state: pythonfmu's (the Python slave's state), with the front's state machine state and last successful
+   time at the time, so that restoring it restores all three. Every state this front made and has not freed is in
+   the list live_states; a state given by a host is looked up there by its address before it is read, so a freed
+   state, another FMU's (whose front is another library with a list of its own) or any other pointer is refused
+   without being touched. The addresses of the last FREED_KEPT freed states are kept to name that mistake. A
+   state belongs to the FMU, not to an instance: any instance of this FMU may restore it.
+
+   The serialized form is a header, then pythonfmu's bytes (the Python slave's JSON):
+       offset  0  4 bytes  "TRFS"
+               4  4        format version (STATE_FORMAT), little-endian
+               8  4        the front's state machine state, little-endian
+              12  4        zero
+              16  8        the last successful time, IEEE 754 double, little-endian
+              24 40        the FMU's GUID, NUL-padded
+              64  8        the length of pythonfmu's bytes, little-endian
+              72  4        CRC32 (IEEE 802.3) of bytes 0-71 and pythonfmu's bytes, little-endian
+              76           pythonfmu's bytes
+   fmi2DeSerializeFMUstate checks all of it before pythonfmu sees a byte: too short, not a state, another format,
+   another FMU's GUID, a length that is not the rest (truncated or extended), a CRC that does not match
+   (corrupted). The Python slave then checks the content's shape, so a state forged with a valid CRC is refused
+   too (at fmi2SetFMUstate, naming the problem), and a problem it logs makes the call return fmi2Error. */
+#define STATE_MARK "TRFS"
+#define STATE_FORMAT 1u
+#define GUID_BYTES 40
+#define SERIAL_HEADER 76
+#define FREED_KEPT 64
+
+typedef struct SavedState {
+    struct SavedState *next; /* the list of live states */
+    uint32_t format;         /* STATE_FORMAT */
+    char guid[GUID_BYTES];   /* the GUID of the FMU that made it */
     int state;
+    double time;
     fmi2FMUstate inner;
 } SavedState;
 
-#define SAVED_STATE_MAGIC 0x54524653u /* "TRFS" */
-#define SERIAL_HEADER 5               /* the magic (4 bytes) and the front's state (1 byte) */
+static SavedState *live_states;
+static const void *freed_states[FREED_KEPT];
+static size_t next_freed;
 
-static SavedState *saved_state(Instance *in, const char *function, fmi2FMUstate state) {
-    SavedState *saved = (SavedState *)state;
-    if (saved == NULL || saved->magic != SAVED_STATE_MAGIC) {
-        fail(in, "%s: the FMU state is NULL or not one of %s", function, MODEL_IDENTIFIER);
-        return NULL;
+static SavedState *new_state(const Instance *in) {
+    SavedState *saved = calloc(1, sizeof *saved);
+    if (saved != NULL) {
+        saved->format = STATE_FORMAT;
+        snprintf(saved->guid, sizeof saved->guid, "%s", in->guid);
+        pthread_mutex_lock(&lock);
+        saved->next = live_states;
+        live_states = saved;
+        for (size_t i = 0; i < FREED_KEPT; i++) {
+            if (freed_states[i] == saved) {
+                freed_states[i] = NULL; /* the address is live again */
+            }
+        }
+        pthread_mutex_unlock(&lock);
     }
     return saved;
+}
+
+static void delete_state(SavedState *saved) {
+    pthread_mutex_lock(&lock);
+    for (SavedState **link = &live_states; *link != NULL; link = &(*link)->next) {
+        if (*link == saved) {
+            *link = saved->next;
+            break;
+        }
+    }
+    freed_states[next_freed] = saved;
+    next_freed = (next_freed + 1) % FREED_KEPT;
+    pthread_mutex_unlock(&lock);
+    free(saved);
+}
+
+/* The live state at address state, or NULL (with the reason logged, the instance in state Error). */
+static SavedState *saved_state(Instance *in, const char *function, fmi2FMUstate state) {
+    if (state == NULL) {
+        fail(in, "%s: the FMU state is NULL", function);
+        return NULL;
+    }
+    SavedState *found = NULL;
+    int freed = 0;
+    pthread_mutex_lock(&lock);
+    for (SavedState *s = live_states; s != NULL && found == NULL; s = s->next) {
+        found = s == state ? s : NULL;
+    }
+    for (size_t i = 0; found == NULL && i < FREED_KEPT; i++) {
+        freed = freed || freed_states[i] == state;
+    }
+    pthread_mutex_unlock(&lock);
+    if (found == NULL) {
+        fail(in, freed ? "%s: the FMU state %p was freed by fmi2FreeFMUstate"
+                       : "%s: the FMU state %p is not a live state of %s: another FMU's, freed, or no FMU state",
+             function, state, MODEL_IDENTIFIER);
+        return NULL;
+    }
+    if (found->format != STATE_FORMAT || strcmp(found->guid, in->guid) != 0) {
+        fail(in, "%s: the FMU state %p is of format %u and FMU %.40s, not format %u of %s", function, state,
+             found->format, found->guid, STATE_FORMAT, in->guid);
+        return NULL;
+    }
+    return found;
+}
+
+/* Around a call that gives pythonfmu a state or takes one: the model's Error messages are captured, and such a
+   message turns the call's status into fmi2Error, reported naming the function. */
+static void capture(Instance *in) {
+    in->logged = fmi2OK;
+    in->capturing = 1;
+    in->model_error[0] = '\0';
+}
+
+static fmi2Status captured(Instance *in, const char *function, fmi2Status status) {
+    in->capturing = 0;
+    if (status <= fmi2Warning && in->logged >= fmi2Error) {
+        return fail(in, "%s: %s", function, in->model_error);
+    }
+    if (status >= fmi2Error && in->model_error[0] != '\0') {
+        send(in, status, "logStatusError", in->model_error);
+    }
+    return settle(in, status);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
@@ -807,26 +965,30 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     if (FMUstate == NULL) {
         return fail(in, "fmi2GetFMUstate: FMUstate is NULL");
     }
-    SavedState *saved = (SavedState *)*FMUstate;
-    if (saved != NULL && saved_state(in, "fmi2GetFMUstate", saved) == NULL) {
+    SavedState *saved = NULL;
+    if (*FMUstate != NULL && (saved = saved_state(in, "fmi2GetFMUstate (the state to overwrite)", *FMUstate)) == NULL) {
         return fmi2Error;
     }
     FORWARD(in, 0)
-    fmi2FMUstate captured = NULL;
-    fmi2Status status = settle(in, inner.GetFMUstate(in->inner, &captured));
+    fmi2FMUstate taken = NULL;
+    capture(in);
+    fmi2Status status = captured(in, "fmi2GetFMUstate", inner.GetFMUstate(in->inner, &taken));
     if (status > fmi2Warning) {
+        if (taken != NULL && status != fmi2Fatal) {
+            inner.FreeFMUstate(in->inner, &taken);
+        }
         return status;
     }
-    if (saved == NULL && (saved = calloc(1, sizeof *saved)) == NULL) {
-        inner.FreeFMUstate(in->inner, &captured);
+    if (saved == NULL && (saved = new_state(in)) == NULL) {
+        inner.FreeFMUstate(in->inner, &taken);
         return fail(in, "fmi2GetFMUstate: out of memory");
     }
     if (saved->inner != NULL) {
         inner.FreeFMUstate(in->inner, &saved->inner); /* the state given to be overwritten */
     }
-    saved->magic = SAVED_STATE_MAGIC;
     saved->state = in->state;
-    saved->inner = captured;
+    saved->time = in->time;
+    saved->inner = taken;
     *FMUstate = saved;
     return status;
 }
@@ -838,12 +1000,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         return fmi2Error;
     }
     FORWARD(in, 1)
-    fmi2Status status = inner.SetFMUstate(in->inner, saved->inner);
+    capture(in);
+    fmi2Status status = captured(in, "fmi2SetFMUstate", inner.SetFMUstate(in->inner, saved->inner));
     if (status <= fmi2Warning) {
         in->state = saved->state;
+        in->time = saved->time;
         pull_inputs(in); /* the state's inputs */
     }
-    return settle(in, status);
+    return status;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
@@ -859,10 +1023,15 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         return fmi2Error;
     }
     fmi2Status status = inner.FreeFMUstate(in->inner, &saved->inner);
-    saved->magic = 0;
-    free(saved);
+    delete_state(saved);
     *FMUstate = NULL;
     return settle(in, status);
+}
+
+/* The size of pythonfmu's serialized bytes of a state, or a status above Warning. */
+static fmi2Status inner_size(Instance *in, const char *function, SavedState *saved, size_t *size) {
+    capture(in);
+    return captured(in, function, inner.SerializedFMUstateSize(in->inner, saved->inner, size));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
@@ -874,10 +1043,56 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     if (size == NULL) {
         return fail(in, "fmi2SerializedFMUstateSize: size is NULL");
     }
-    size_t inner_size = 0;
-    fmi2Status status = settle(in, inner.SerializedFMUstateSize(in->inner, saved->inner, &inner_size));
-    *size = inner_size + SERIAL_HEADER;
+    size_t payload = 0;
+    fmi2Status status = inner_size(in, "fmi2SerializedFMUstateSize", saved, &payload);
+    if (status <= fmi2Warning) {
+        *size = payload + SERIAL_HEADER;
+    }
     return status;
+}
+
+static void put_u32(unsigned char *to, uint32_t value) {
+    for (int i = 0; i < 4; i++) {
+        to[i] = (unsigned char)(value >> (8 * i));
+    }
+}
+
+static void put_u64(unsigned char *to, uint64_t value) {
+    for (int i = 0; i < 8; i++) {
+        to[i] = (unsigned char)(value >> (8 * i));
+    }
+}
+
+static uint32_t get_u32(const unsigned char *from) {
+    uint32_t value = 0;
+    for (int i = 0; i < 4; i++) {
+        value |= (uint32_t)from[i] << (8 * i);
+    }
+    return value;
+}
+
+static uint64_t get_u64(const unsigned char *from) {
+    uint64_t value = 0;
+    for (int i = 0; i < 8; i++) {
+        value |= (uint64_t)from[i] << (8 * i);
+    }
+    return value;
+}
+
+/* CRC32 (IEEE 802.3, reflected, polynomial 0xEDB88320: zlib's) of bytes, continuing crc (0 to start). */
+static uint32_t crc32_of(uint32_t crc, const unsigned char *bytes, size_t size) {
+    crc = ~crc;
+    for (size_t i = 0; i < size; i++) {
+        crc ^= bytes[i];
+        for (int bit = 0; bit < 8; bit++) {
+            crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+        }
+    }
+    return ~crc;
+}
+
+static uint32_t serial_crc(const unsigned char *bytes, size_t size) {
+    return crc32_of(crc32_of(0, bytes, 72), bytes + SERIAL_HEADER, size - SERIAL_HEADER);
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
@@ -886,44 +1101,113 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     if (saved == NULL) {
         return fmi2Error;
     }
-    size_t inner_size = 0;
-    fmi2Status status = settle(in, inner.SerializedFMUstateSize(in->inner, saved->inner, &inner_size));
+    size_t payload = 0;
+    fmi2Status status = inner_size(in, "fmi2SerializeFMUstate", saved, &payload);
     if (status > fmi2Warning) {
         return status;
     }
-    if (serializedState == NULL || size != inner_size + SERIAL_HEADER) {
-        return fail(in, "fmi2SerializeFMUstate: expected a buffer of %zu bytes, got %zu%s",
-                    inner_size + SERIAL_HEADER, size, serializedState == NULL ? " at NULL" : "");
+    if (serializedState == NULL || size != payload + SERIAL_HEADER) {
+        return fail(in, "fmi2SerializeFMUstate: expected a buffer of %zu bytes, got %zu%s", payload + SERIAL_HEADER,
+                    size, serializedState == NULL ? " at NULL" : "");
     }
-    uint32_t magic = SAVED_STATE_MAGIC;
-    memcpy(serializedState, &magic, 4);
-    serializedState[4] = (fmi2Byte)saved->state;
-    return settle(in, inner.SerializeFMUstate(in->inner, saved->inner, serializedState + SERIAL_HEADER, inner_size));
+    unsigned char *bytes = (unsigned char *)serializedState;
+    memset(bytes, 0, SERIAL_HEADER);
+    memcpy(bytes, STATE_MARK, 4);
+    put_u32(bytes + 4, STATE_FORMAT);
+    put_u32(bytes + 8, (uint32_t)saved->state);
+    uint64_t time_bits;
+    memcpy(&time_bits, &saved->time, 8);
+    put_u64(bytes + 16, time_bits);
+    memcpy(bytes + 24, saved->guid, strnlen(saved->guid, GUID_BYTES));
+    put_u64(bytes + 64, (uint64_t)payload);
+    capture(in);
+    status = captured(in, "fmi2SerializeFMUstate",
+                      inner.SerializeFMUstate(in->inner, saved->inner, serializedState + SERIAL_HEADER, payload));
+    put_u32(bytes + 72, serial_crc(bytes, size));
+    return status;
+}
+
+/* Why bytes are not a serialized state of this FMU (text, the instance's GUID given), or NULL if they are one. */
+static const char *serial_problem(const Instance *in, const unsigned char *bytes, size_t size, char *why,
+                                  size_t why_size) {
+    if (size < SERIAL_HEADER) {
+        snprintf(why, why_size, "%zu bytes are too few for a serialized FMU state (its header alone has %d): "
+                 "truncated, or no state", size, SERIAL_HEADER);
+        return why;
+    }
+    if (memcmp(bytes, STATE_MARK, 4) != 0) {
+        snprintf(why, why_size, "the bytes do not begin with the mark " STATE_MARK ": no serialized state of %s",
+                 MODEL_IDENTIFIER);
+        return why;
+    }
+    if (get_u32(bytes + 4) != STATE_FORMAT) {
+        snprintf(why, why_size, "the state is of format version %u; %s reads version %u", get_u32(bytes + 4),
+                 MODEL_IDENTIFIER, STATE_FORMAT);
+        return why;
+    }
+    char guid[GUID_BYTES + 1];
+    for (int i = 0; i < GUID_BYTES; i++) {
+        guid[i] = bytes[24 + i] >= 32 && bytes[24 + i] < 127 ? (char)bytes[24 + i] : (bytes[24 + i] ? '?' : '\0');
+    }
+    guid[GUID_BYTES] = '\0';
+    if (strcmp(guid, in->guid) != 0) {
+        snprintf(why, why_size, "the state was serialized by the FMU with GUID %s, not by this %s (%s)", guid,
+                 MODEL_IDENTIFIER, in->guid);
+        return why;
+    }
+    uint64_t payload = get_u64(bytes + 64);
+    if (payload != (uint64_t)(size - SERIAL_HEADER)) {
+        snprintf(why, why_size, "the header says %llu bytes of content follow it, %zu do: %s",
+                 (unsigned long long)payload, size - SERIAL_HEADER,
+                 payload > (uint64_t)(size - SERIAL_HEADER) ? "truncated" : "bytes added");
+        return why;
+    }
+    uint32_t crc = serial_crc(bytes, size), recorded = get_u32(bytes + 72);
+    if (crc != recorded) {
+        snprintf(why, why_size, "the bytes' CRC32 is %08x, the header says %08x: corrupted", crc, recorded);
+        return why;
+    }
+    uint32_t state = get_u32(bytes + 8);
+    double time;
+    uint64_t time_bits = get_u64(bytes + 16);
+    memcpy(&time, &time_bits, 8);
+    if (!(state & ANY_STATE) || (state & (state - 1)) || !isfinite(time)) {
+        snprintf(why, why_size, "the header's state %u or time %.17g is impossible: forged", state, time);
+        return why;
+    }
+    return NULL;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     BEGIN("fmi2DeSerializeFMUstate", MASK_FMUstate)
-    uint32_t magic = 0;
-    if (serializedState != NULL && size > SERIAL_HEADER) {
-        memcpy(&magic, serializedState, 4);
+    if (serializedState == NULL || FMUstate == NULL) {
+        return fail(in, "fmi2DeSerializeFMUstate: %s is NULL", serializedState == NULL ? "serializedState" : "FMUstate");
     }
-    int state = magic == SAVED_STATE_MAGIC ? (unsigned char)serializedState[4] : 0;
-    if (FMUstate == NULL || magic != SAVED_STATE_MAGIC || !(state & ANY_STATE) || (state & (state - 1))) {
-        return fail(in, "fmi2DeSerializeFMUstate: the bytes are not a serialized state of %s", MODEL_IDENTIFIER);
+    const unsigned char *bytes = (const unsigned char *)serializedState;
+    char why[512];
+    if (serial_problem(in, bytes, size, why, sizeof why) != NULL) {
+        return fail(in, "fmi2DeSerializeFMUstate: %s", why);
     }
-    SavedState *saved = calloc(1, sizeof *saved);
-    if (saved == NULL) {
-        return fail(in, "fmi2DeSerializeFMUstate: out of memory");
-    }
-    fmi2Status status = settle(in, inner.DeSerializeFMUstate(in->inner, serializedState + SERIAL_HEADER,
-                                                             size - SERIAL_HEADER, &saved->inner));
+    fmi2FMUstate taken = NULL;
+    capture(in);
+    fmi2Status status = captured(in, "fmi2DeSerializeFMUstate", inner.DeSerializeFMUstate(
+        in->inner, serializedState + SERIAL_HEADER, size - SERIAL_HEADER, &taken));
     if (status > fmi2Warning) {
-        free(saved);
+        if (taken != NULL && status != fmi2Fatal) {
+            inner.FreeFMUstate(in->inner, &taken);
+        }
         return status;
     }
-    saved->magic = SAVED_STATE_MAGIC;
-    saved->state = state;
+    SavedState *saved = new_state(in);
+    if (saved == NULL) {
+        inner.FreeFMUstate(in->inner, &taken);
+        return fail(in, "fmi2DeSerializeFMUstate: out of memory");
+    }
+    uint64_t time_bits = get_u64(bytes + 16);
+    saved->state = (int)get_u32(bytes + 8);
+    memcpy(&saved->time, &time_bits, 8);
+    saved->inner = taken;
     *FMUstate = saved;
     return status;
 }
@@ -945,7 +1229,19 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
         return settle(in, inner.Get##Type##Status(in->inner, s, value));                                      \
     }
 
-STATUS_GETTER(Real, fmi2Real)
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    BEGIN("fmi2GetRealStatus", MASK_GetStatus)
+    if (value == NULL) {
+        return fail(in, "fmi2GetRealStatus: value is NULL");
+    }
+    if (s == fmi2LastSuccessfulTime) {
+        *value = in->time;
+        return fmi2OK;
+    }
+    FORWARD(in, 0)
+    return settle(in, inner.GetRealStatus(in->inner, s, value));
+}
+
 STATUS_GETTER(Integer, fmi2Integer)
 STATUS_GETTER(Boolean, fmi2Boolean)
 STATUS_GETTER(String, fmi2String)

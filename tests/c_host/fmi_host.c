@@ -12,8 +12,11 @@
        slave), checked against the values set and against the outputs within REALS (which it forwards).
    fmi_host DIR MODEL bad REALS OUTPUT INTEGER FIXED PARAMETER BAD_VALUE
        Every misuse: calls in the wrong state, unknown, huge and wrongly typed value references, setting an
-       output or a fixed parameter after initialisation, NULL arguments, a bad parameter, a forced fmi2Fatal
-       followed by more calls, and a repeated fmi2FreeInstance. Each status is checked.
+       output or a fixed parameter after initialisation, NULL arguments, a bad parameter, truncated, corrupted,
+       freed and made-up FMU states (each fmi2Error, then fmi2SetFMUstate of a saved state goes on from there, also
+       in state Error), and a repeated fmi2FreeInstance. Each status is checked.
+   fmi_host DIR MODEL fatal REALS
+       On an FMU whose Python doStep raises: fmi2Fatal, then every call returns fmi2Fatal.
 
    DIR is the unzipped FMU, MODEL its modelIdentifier. Exit status 0 when every check held. */
 #include <dlfcn.h>
@@ -274,10 +277,10 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
     expect(fmi.ExitInitializationMode(c), fmi2Error, "fmi2ExitInitializationMode with a bad parameter",
            "invalid parameters", NULL);
 
-    /* a forced fmi2Fatal (a corrupt serialized state makes the model raise), then every call is Fatal */
+    /* broken FMU states: fmi2Error naming the problem, and the instance goes back to a saved point */
     expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
     initialise(c);
-    fmi2FMUstate state = NULL, restored = NULL;
+    fmi2FMUstate state = NULL, restored = NULL, freed = NULL;
     size_t size = 0;
     expect(fmi.GetFMUstate(c, &state), fmi2OK, "fmi2GetFMUstate", NULL);
     expect(fmi.SerializedFMUstateSize(c, state, &size), fmi2OK, "fmi2SerializedFMUstateSize", NULL);
@@ -285,19 +288,25 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
     expect(fmi.SerializeFMUstate(c, state, bytes, size), fmi2OK, "fmi2SerializeFMUstate", NULL);
     expect(fmi.SerializeFMUstate(c, state, bytes, size + 1), fmi2Error, "fmi2SerializeFMUstate, wrong size",
            "bytes", NULL);
-    expect(fmi.Reset(c), fmi2OK, "fmi2Reset", NULL);
-    initialise(c);
-    memset(bytes + 5, '}', size - 5);
-    expect(fmi.DeSerializeFMUstate(c, bytes, size, &restored), fmi2Fatal, "fmi2DeSerializeFMUstate of garbage",
-           NULL);
-    for (int i = 0; i < 3; i++) {
-        expect(fmi.GetReal(c, vr, n, values), fmi2Fatal, "fmi2GetReal after fmi2Fatal", NULL);
-        expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Fatal, "fmi2DoStep after fmi2Fatal", NULL);
-        expect(fmi.SetReal(c, vr, 1, &value), fmi2Fatal, "fmi2SetReal after fmi2Fatal", NULL);
-        expect(fmi.FreeFMUstate(c, &state), fmi2Fatal, "fmi2FreeFMUstate after fmi2Fatal", NULL);
-        expect(fmi.Reset(c), fmi2Fatal, "fmi2Reset after fmi2Fatal", NULL);
-        expect(fmi.Terminate(c), fmi2Fatal, "fmi2Terminate after fmi2Fatal", NULL);
-    }
+    expect(fmi.SetFMUstate(c, state), fmi2OK, "fmi2SetFMUstate in state Error", NULL);
+    expect(fmi.DeSerializeFMUstate(c, bytes, size - 1, &restored), fmi2Error, "fmi2DeSerializeFMUstate, truncated",
+           "truncated", NULL);
+    expect(fmi.SetFMUstate(c, state), fmi2OK, "fmi2SetFMUstate in state Error", NULL);
+    bytes[size / 2] ^= 0x20;
+    expect(fmi.DeSerializeFMUstate(c, bytes, size, &restored), fmi2Error, "fmi2DeSerializeFMUstate, corrupted",
+           "corrupted", NULL);
+    bytes[size / 2] ^= 0x20;
+    memset(bytes + 80, '}', size - 80);
+    expect(fmi.DeSerializeFMUstate(c, bytes, size, &restored), fmi2Error, "fmi2DeSerializeFMUstate of garbage",
+           "CRC32", NULL);
+    expect(fmi.GetFMUstate(c, &freed), fmi2OK, "fmi2GetFMUstate in state Error", NULL);
+    expect(fmi.FreeFMUstate(c, &freed), fmi2OK, "fmi2FreeFMUstate in state Error", NULL);
+    fmi2FMUstate stale = (fmi2FMUstate)((char *)state + 8); /* inside a live state: no state either */
+    expect(fmi.SetFMUstate(c, stale), fmi2Error, "fmi2SetFMUstate of no state", "not a live state", NULL);
+    expect(fmi.SetFMUstate(c, state), fmi2OK, "fmi2SetFMUstate back to the saved point", NULL);
+    expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2OK, "fmi2DoStep from the restored point", NULL);
+    expect(fmi.FreeFMUstate(c, &state), fmi2OK, "fmi2FreeFMUstate", NULL);
+    check(state == NULL, "fmi2FreeFMUstate left the pointer set");
     free(bytes);
     fmi.FreeInstance(c);
     fmi.FreeInstance(c); /* a repeated fmi2FreeInstance corrupts nothing */
@@ -320,10 +329,40 @@ static int bad(const char *dir, const char *model, const char *reals, fmi2ValueR
     return failures != 0;
 }
 
+/* On an FMU whose Python fmi2DoStep raises an exception no slave catches: fmi2Fatal, then every call is Fatal
+   and nothing reaches Python again. */
+static int fatal(const char *dir, const char *model, const char *reals) {
+    fmi2ValueReference vr[MAX_REALS];
+    fmi2Real values[MAX_REALS], value = 0.0;
+    size_t n = parse_references(reals, vr);
+    fmi2Component c = instantiate(dir, model, "fatal");
+    check(c != NULL, "fmi2Instantiate returned NULL");
+    if (c == NULL) {
+        return 1;
+    }
+    initialise(c);
+    fmi2FMUstate state = NULL;
+    expect(fmi.GetFMUstate(c, &state), fmi2OK, "fmi2GetFMUstate", NULL);
+    expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Fatal, "fmi2DoStep raising in Python", NULL);
+    for (int i = 0; i < 3; i++) {
+        expect(fmi.GetReal(c, vr, n, values), fmi2Fatal, "fmi2GetReal after fmi2Fatal", NULL);
+        expect(fmi.DoStep(c, 0.0, 1e-3, fmi2True), fmi2Fatal, "fmi2DoStep after fmi2Fatal", NULL);
+        expect(fmi.SetReal(c, vr, 1, &value), fmi2Fatal, "fmi2SetReal after fmi2Fatal", NULL);
+        expect(fmi.SetFMUstate(c, state), fmi2Fatal, "fmi2SetFMUstate after fmi2Fatal", NULL);
+        expect(fmi.FreeFMUstate(c, &state), fmi2Fatal, "fmi2FreeFMUstate after fmi2Fatal", NULL);
+        expect(fmi.Reset(c), fmi2Fatal, "fmi2Reset after fmi2Fatal", NULL);
+        expect(fmi.Terminate(c), fmi2Fatal, "fmi2Terminate after fmi2Fatal", NULL);
+    }
+    fmi.FreeInstance(c);
+    fmi.FreeInstance(c);
+    printf("%d checks, %d failures\n", checks, failures);
+    return failures != 0;
+}
+
 int main(int argc, char **argv) {
     if (argc < 4) {
         fprintf(stderr, "usage: fmi_host DIR MODEL run STOP STEP REALS [INPUTS OUTPUTS] | bad REALS OUTPUT INTEGER "
-                        "FIXED PARAMETER VALUE\n");
+                        "FIXED PARAMETER VALUE | fatal REALS\n");
         return 2;
     }
     char path[4200];
@@ -347,6 +386,8 @@ int main(int argc, char **argv) {
     if (strcmp(argv[3], "run") == 0 && (argc == 7 || argc == 9)) {
         status = run(argv[1], argv[2], atof(argv[4]), atof(argv[5]), argv[6], argc == 9 ? argv[7] : NULL,
                      argc == 9 ? argv[8] : NULL);
+    } else if (strcmp(argv[3], "fatal") == 0 && argc == 5) {
+        status = fatal(argv[1], argv[2], argv[4]);
     } else if (strcmp(argv[3], "bad") == 0 && argc == 10) {
         status = bad(argv[1], argv[2], argv[4], (fmi2ValueReference)atol(argv[5]), (fmi2ValueReference)atol(argv[6]),
                      (fmi2ValueReference)atol(argv[7]), (fmi2ValueReference)atol(argv[8]), atof(argv[9]));
