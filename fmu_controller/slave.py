@@ -16,7 +16,7 @@ import math
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from fmu_plant.fmi_slave import DeclaredSlave, Var, input_var, output, param
+from fmu_plant.fmi_slave import POSITIVE_MIN, DeclaredSlave, Var, input_var, output, param
 from fmu_plant.parameters import RotorConstants, TrasParameters
 from fmu_plant.plant import ROTOR_MODELS
 from fmu_plant.slave import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
@@ -49,9 +49,11 @@ def _covariance_parameters() -> tuple[Var, ...]:
                     f"{text} per sample (eq. 33)", unit, min=0.0, max=MAX_COVARIANCE)
               for name, text, unit in _STATE_TEXT)
     p0 = tuple(param(f"p0_{name}", getattr(_C, f"p0_{name}"), f"EKF initial error covariance P_0, diagonal "
-                     f"entry of the {text}", unit, min=0.0, max=MAX_COVARIANCE) for name, text, unit in _STATE_TEXT)
+                     f"entry of the {text}; positive", unit, min=POSITIVE_MIN, max=MAX_COVARIANCE)
+               for name, text, unit in _STATE_TEXT)
     r = tuple(param(f"r_{axis}", getattr(_C, f"r_{axis}"), f"EKF measurement noise R of the {text} encoder "
-                    "(eq. 34)", "rad2", min=0.0, max=MAX_COVARIANCE) for axis, text in _AXIS_NAMES.items())
+                    "(eq. 34); positive", "rad2", min=POSITIVE_MIN, max=MAX_COVARIANCE)
+              for axis, text in _AXIS_NAMES.items())
     return q + r + p0
 
 
@@ -61,8 +63,12 @@ def _move_parameters() -> tuple[Var, ...]:
         padded = moves + (Move(0.0, 0.0, 0.0),) * (MAX_MOVES - len(moves))
         for i, move in enumerate(padded, start=1):
             what = f"{_AXIS_NAMES[axis]} reference move {i}"
-            found += [param(f"{axis}_move{i}_start", move.start, f"Start time of the {what}", "s"),
-                      param(f"{axis}_move{i}_target", move.target, f"Target angle of the {what}", "rad"),
+            low, high = getattr(_C.ranges, f"{axis}_min"), getattr(_C.ranges, f"{axis}_max")
+            found += [param(f"{axis}_move{i}_start", move.start, f"Start time of the {what}; a used move starts "
+                            "at or after t_on and the end of the axis' previous used move (moves in order, none "
+                            "overlapping)", "s"),
+                      param(f"{axis}_move{i}_target", move.target, f"Target angle of the {what}; a used move aims "
+                            f"within the reference range [{low}, {high}] rad", "rad"),
                       param(f"{axis}_move{i}_duration", move.duration,
                             f"Duration of the {what}; 0 leaves the move unused", "s", min=0.0)]
     return tuple(found)
@@ -73,15 +79,16 @@ def _gain_parameters() -> tuple[Var, ...]:
     for axis, text in _AXIS_NAMES.items():
         found += [
             param(f"alpha_{axis}1", getattr(_C, f"alpha_{axis}1"),
-                  f"Hurwitz coefficient alpha_{axis}1 of the {text} sliding surface (eq. 19)", "1/s",
-                  min=0.0),
+                  f"Hurwitz coefficient alpha_{axis}1 of the {text} sliding surface (eq. 19); positive", "1/s",
+                  min=POSITIVE_MIN),
             param(f"alpha_{axis}0", getattr(_C, f"alpha_{axis}0"),
-                  f"Hurwitz coefficient alpha_{axis}0 (integral term) of the {text} sliding surface (eq. 19)",
-                  "1/s2", min=0.0),
+                  f"Hurwitz coefficient alpha_{axis}0 (integral term) of the {text} sliding surface (eq. 19); "
+                  "positive", "1/s2", min=POSITIVE_MIN),
             param(f"eta_{axis}", getattr(_C, f"eta_{axis}"),
                   f"Switching height eta_{axis} of the {text} axis (eq. 27, ERRATA 5)", "rad/s2", min=0.0),
             param(f"epsilon_{axis}", getattr(_C, f"epsilon_{axis}"),
-                  f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis})", "rad/s", min=0.0),
+                  f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis}); positive", "rad/s",
+                  min=POSITIVE_MIN),
         ]
     return tuple(found)
 
@@ -92,7 +99,8 @@ def _rotor_parameters() -> tuple[Var, ...]:
              param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
                    "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
     found += [param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
-                    "speed loop, with rotor_model = 1", "1/s", min=0.0) for rotor in ("main", "tail")]
+                    "speed loop, with rotor_model = 1; positive", "1/s", min=POSITIVE_MIN)
+              for rotor in ("main", "tail")]
     found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
 
@@ -107,14 +115,14 @@ class ControllerSlave(DeclaredSlave):
     """Integral sliding mode control with a discrete EKF (Butt and Aschemann, eqs. 17-39, ERRATA applied)."""
 
     VARIABLES = _NOMINAL + (
-        param("T_s", _C.T_s, "Sample time T_s: the controller samples at start + k T_s", "s",
-              min=MIN_SAMPLE_TIME),
-        param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs", "s",
-              min=0.0),
+        param("T_s", _C.T_s, "Sample time T_s: the controller samples at start + k T_s; with rotor_model = 1 "
+              "at most the rotors' shortest lag (K_main, K_tail)", "s", min=MIN_SAMPLE_TIME),
+        param("t_on", _C.t_on, "Activation time: zero PWM before it, while the EKF already runs; at or before "
+              "the start of every used reference move", "s", min=0.0),
     ) + _gain_parameters() + (
         param("cos_psi_min", _C.cos_psi_min,
-              "Lower bound on |cos psi| in the azimuth gain l_t cos psi near psi = +-pi/2 (ERRATA 8)", "1",
-              min=0.0, max=1.0),
+              "Lower bound on |cos psi| in the azimuth gain l_t cos psi near psi = +-pi/2 (ERRATA 8); "
+              "positive", "1", min=POSITIVE_MIN, max=1.0),
         param("thrust_map_points", _C.thrust_map_points,
               "Points of the controller's own inverse thrust table, sampled from the vendor table", min=2,
               max=MAX_THRUST_MAP_POINTS),

@@ -32,6 +32,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import sys
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
 from typing import Any, ClassVar
@@ -172,6 +173,11 @@ class _Accessors:
                 self.input_setters[vrs] = names
             return names
 
+
+POSITIVE_MIN = sys.float_info.min
+"""The declared ``min`` of a parameter that must be positive: FMI cannot say that a bound is excluded, so the
+smallest value accepted is declared, the smallest normal double (2.2250738585072014e-308). Below it the
+declared range refuses the subnormals too."""
 
 STATE_FORMAT = 1
 """The format version of the FMU state's content (the dict of :meth:`DeclaredSlave._get_fmu_state`)."""

@@ -6,37 +6,46 @@ import dataclasses
 
 from pythonfmu import DefaultExperiment
 
-from .fmi_slave import DeclaredSlave, Var, input_var, output, param
+from .fmi_slave import POSITIVE_MIN, DeclaredSlave, Var, input_var, output, param
 from .parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
 _C = PlantConfig()
 
+_RATES = "; with the others, the model's rates at most MAX_RATE = 1e6 1/s"
+_J_PHI = "; J_z + 2 m_cw l_cw^2 must be positive"
+_POSITIVE = "; positive" + _RATES
+
 PHYSICAL_PARAMETERS: tuple[Var, ...] = (
-    param("m_m", _P.m_m, "Point mass at the main rotor", "kg", min=0.0),
-    param("m_t", _P.m_t, "Point mass at the tail rotor", "kg", min=0.0),
-    param("m_cw", _P.m_cw, "Mass of each of the two counterweights", "kg", min=0.0),
-    param("l_m", _P.l_m, "Distance of the main rotor from the pivot", "m", min=0.0),
-    param("l_t", _P.l_t, "Distance of the tail rotor from the pivot", "m", min=0.0),
-    param("l_cw", _P.l_cw, "Length of the counterweight levers", "m", min=0.0),
-    param("J_x", _P.J_x, "Beam inertia about its body-fixed x-axis", "kg.m2", min=0.0),
-    param("J_z", _P.J_z, "Beam inertia about its body-fixed z-axis", "kg.m2", min=0.0),
-    param("c_phi", _P.c_phi, "Azimuth viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("c_psi", _P.c_psi, "Pitch viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("k_phi", _P.k_phi, "Cable restoring stiffness on the azimuth (paper Table 1)", "N.m/rad", min=0.0),
-    param("k_psi", _P.k_psi, "Pitch spring stiffness; 0, as no physical spring exists (ERRATA 2)",
-          "N.m/rad", min=0.0),
-    param("g", _P.g, "Gravitational acceleration", "m/s2", min=0.0),
+    param("m_m", _P.m_m, "Point mass at the main rotor" + _POSITIVE, "kg", min=POSITIVE_MIN),
+    param("m_t", _P.m_t, "Point mass at the tail rotor" + _POSITIVE, "kg", min=POSITIVE_MIN),
+    param("m_cw", _P.m_cw, "Mass of each of the two counterweights" + _J_PHI, "kg", min=0.0),
+    param("l_m", _P.l_m, "Distance of the main rotor from the pivot" + _POSITIVE, "m", min=POSITIVE_MIN),
+    param("l_t", _P.l_t, "Distance of the tail rotor from the pivot" + _POSITIVE, "m", min=POSITIVE_MIN),
+    param("l_cw", _P.l_cw, "Length of the counterweight levers" + _J_PHI, "m", min=0.0),
+    param("J_x", _P.J_x, "Beam inertia about its body-fixed x-axis" + _RATES, "kg.m2", min=0.0),
+    param("J_z", _P.J_z, "Beam inertia about its body-fixed z-axis" + _J_PHI, "kg.m2", min=0.0),
+    param("c_phi", _P.c_phi, "Azimuth viscous damping (paper Table 1); c_phi / J_phi at most 1e6 1/s",
+          "N.m.s/rad", min=0.0),
+    param("c_psi", _P.c_psi, "Pitch viscous damping (paper Table 1); c_psi / J_psi at most 1e6 1/s",
+          "N.m.s/rad", min=0.0),
+    param("k_phi", _P.k_phi, "Cable restoring stiffness on the azimuth (paper Table 1); sqrt(k_phi / J_phi) "
+          "at most 1e6 1/s", "N.m/rad", min=0.0),
+    param("k_psi", _P.k_psi, "Pitch spring stiffness; 0, as no physical spring exists (ERRATA 2); "
+          "sqrt(k_psi / J_psi) at most 1e6 1/s", "N.m/rad", min=0.0),
+    param("g", _P.g, "Gravitational acceleration" + _POSITIVE, "m/s2", min=POSITIVE_MIN),
 )
 """The paper's physical parameters; the controller declares the same names as its nominal model."""
 
 _R = ROTOR_DEFAULTS
+_LAG = ("; positive; with rotor_model = 1 the rotor's shortest lag (on its table's steepest segment) must be at "
+        "least max_substep / 2.5 in the plant and T_s in the controller")
 ROTOR_PARAMETERS: tuple[Var, ...] = (
-    param("K_main", _R.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
-    param("K_tail", _R.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
+    param("K_main", _R.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1" + _LAG,
+          "rpm/s", min=POSITIVE_MIN),
+    param("K_tail", _R.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1" + _LAG,
+          "rpm/s", min=POSITIVE_MIN),
     param("k_react_main", _R.k_react_main, "Main motor reaction torque on the azimuth, k_react_main u_main cos(psi), "
           "with rotor_model = 1", "N.m"),
     param("k_react_tail", _R.k_react_tail, "Tail motor reaction torque on the pitch, k_react_tail u_tail, with "
@@ -57,10 +66,10 @@ class PlantSlave(DeclaredSlave):
               min=0.0),
         param("rotor_model", 0, "Rotor model: " + "; ".join(f"{k} = {v}" for k, v in ROTOR_MODELS.items()),
               min=0, max=max(ROTOR_MODELS)),
-        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
-        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
+        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
+        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
     ) + ROTOR_PARAMETERS + (
         param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
@@ -74,7 +83,8 @@ class PlantSlave(DeclaredSlave):
         param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
         param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
         param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step; a step may "
-              f"need at most {MAX_SUBSTEPS} of them", "s", min=MIN_SUBSTEP),
+              f"need at most {MAX_SUBSTEPS} of them; with rotor_model = 1 at most 2.5 times the rotors' shortest "
+              "lag (K_main, K_tail)", "s", min=MIN_SUBSTEP),
         input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("tau_dist_phi", 0.0, "Disturbance torque on the azimuth axis", "N.m"),

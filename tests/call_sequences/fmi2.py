@@ -233,3 +233,22 @@ class Instance:
         state = c_void_p(None)
         status = self.dll.fmi2DeSerializeFMUstate(self.component, data, len(data), byref(state))
         return status, state.value
+
+
+def unpack(fmu: Path, folder: Path) -> Path:
+    """The FMU archive extracted into ``folder``."""
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder)
+    return folder
+
+
+def just_outside(variable: Variable, bound: str) -> float | int:
+    """The value next to a variable's declared ``min`` or ``max`` on the side the declaration excludes."""
+    import math
+
+    value = getattr(variable, bound)
+    if variable.type == "Integer":
+        return value - 1 if bound == "min" else value + 1
+    return math.nextafter(value, -math.inf if bound == "min" else math.inf)
