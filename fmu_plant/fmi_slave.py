@@ -502,18 +502,18 @@ class DeclaredSlave(Fmi2Slave):
             raise StateRefused(f"it is {type(state).__name__}, not a dict")
         if "refused" in state:
             raise StateRefused(str(state["refused"]))
+        if state.get("format") != STATE_FORMAT or state.get("model") != type(self).__name__:
+            raise StateRefused(f"it is format {state.get('format')!r} of {state.get('model')!r}")
+        for key in ("initialized", "in_initialization"):
+            if not isinstance(state.get(key), bool):
+                raise StateRefused(f"{key} = {state.get(key)!r}: must be true or false")
+        if not (state.get("failure") is None or isinstance(state["failure"], str)):
+            raise StateRefused(f"failure = {state['failure']!r}: must be null or a string")
         expected = {"format", "model", "variables", "attributes", "initialized", "in_initialization", "failure"}
-        if state.get("initialized") is True and state.get("failure") is None:
+        if state["initialized"] and state.get("failure") is None:
             expected.add("core")
         if set(state) != expected:
             raise StateRefused(f"its keys are {sorted(state)}, expected {sorted(expected)}")
-        if state["format"] != STATE_FORMAT or state["model"] != type(self).__name__:
-            raise StateRefused(f"it is format {state['format']!r} of {state['model']!r}")
-        for key in ("initialized", "in_initialization"):
-            if not isinstance(state[key], bool):
-                raise StateRefused(f"{key} = {state[key]!r}: must be true or false")
-        if not (state["failure"] is None or isinstance(state["failure"], str)):
-            raise StateRefused(f"failure = {state['failure']!r}: must be null or a string")
         variables, attributes = state["variables"], state["attributes"]
         if not isinstance(variables, dict) or set(variables) != {v.name for v in self.VARIABLES}:
             raise StateRefused("its variables are not this FMU's")
