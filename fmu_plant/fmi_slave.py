@@ -486,57 +486,71 @@ class DeclaredSlave(Fmi2Slave):
             if "core" in state:
                 problems = self.configure()
                 if problems:
-                    raise StateRefused("its parameters are invalid: " + "; ".join(problems))
+                    raise StateRefused(self.refusal("its parameters are invalid: " + "; ".join(problems)))
                 self.core.restore(state["core"])
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             self.__dict__.clear()
             self.__dict__.update(kept)
             self._published[:] = published
-            reason = str(error) if isinstance(error, StateRefused) else f"{type(error).__name__}: {error}"
-            self.log(f"the FMU state is not one of {type(self).__name__}'s, format {STATE_FORMAT}: {reason}; "
-                     "nothing was restored", Fmi2Status.error)
+            reason = error if isinstance(error, StateRefused) else self.refusal(f"{type(error).__name__}: {error}")
+            self.log(f"{reason}; nothing was restored", Fmi2Status.error)
 
-    def state_problem(self, state: Any) -> None:
-        """A :class:`StateRefused` naming the first way in which ``state`` is not a state of this slave."""
+    @classmethod
+    def refusal(cls, problem: str) -> str:
+        """The message refusing a state for ``problem``."""
+        return f"the FMU state is not one of {cls.__name__}'s, format {STATE_FORMAT}: {problem}"
+
+    @classmethod
+    def state_problem(cls, state: Any) -> None:
+        """A :class:`StateRefused` naming the first way in which ``state`` is not a state of this slave class."""
         if not isinstance(state, dict):
-            raise StateRefused(f"it is {type(state).__name__}, not a dict")
+            raise StateRefused(cls.refusal(f"it is {type(state).__name__}, not a dict"))
         if "refused" in state:
-            raise StateRefused(str(state["refused"]))
-        if state.get("format") != STATE_FORMAT or state.get("model") != type(self).__name__:
-            raise StateRefused(f"it is format {state.get('format')!r} of {state.get('model')!r}")
+            raise StateRefused(str(state["refused"]))  # a refusal of _fmu_state_from_bytes, already a sentence
+        if state.get("format") != STATE_FORMAT or state.get("model") != cls.__name__:
+            raise StateRefused(cls.refusal(f"it is format {state.get('format')!r} of {state.get('model')!r}"))
         for key in ("initialized", "in_initialization"):
             if not isinstance(state.get(key), bool):
-                raise StateRefused(f"{key} = {state.get(key)!r}: must be true or false")
+                raise StateRefused(cls.refusal(f"{key} = {state.get(key)!r}: must be true or false"))
         if not (state.get("failure") is None or isinstance(state["failure"], str)):
-            raise StateRefused(f"failure = {state['failure']!r}: must be null or a string")
+            raise StateRefused(cls.refusal(f"failure = {state['failure']!r}: must be null or a string"))
         expected = {"format", "model", "variables", "attributes", "initialized", "in_initialization", "failure"}
         if state["initialized"] and state.get("failure") is None:
             expected.add("core")
         if set(state) != expected:
-            raise StateRefused(f"its keys are {sorted(state)}, expected {sorted(expected)}")
+            raise StateRefused(cls.refusal(f"its keys are {sorted(state)}, expected {sorted(expected)}"))
         variables, attributes = state["variables"], state["attributes"]
-        if not isinstance(variables, dict) or set(variables) != {v.name for v in self.VARIABLES}:
-            raise StateRefused("its variables are not this FMU's")
-        for var in self.VARIABLES:
+        if not isinstance(variables, dict) or set(variables) != {v.name for v in cls.VARIABLES}:
+            raise StateRefused(cls.refusal("its variables are not this FMU's"))
+        for var in cls.VARIABLES:
             value = variables[var.name]
             kind = {"Boolean": (bool,), "Integer": (int,), "Real": (int, float)}[var.type_name]
             if not isinstance(value, kind) or (var.type_name != "Boolean" and isinstance(value, bool)):
-                raise StateRefused(f"{var.name} = {value!r}: must be {var.type_name.lower()}")
-        if not isinstance(attributes, dict) or set(attributes) != set(self.STATE_ATTRIBUTES):
-            raise StateRefused(f"its attributes are not {list(self.STATE_ATTRIBUTES)}")
+                raise StateRefused(cls.refusal(f"{var.name} = {value!r}: must be {var.type_name.lower()}"))
+        if not isinstance(attributes, dict) or set(attributes) != set(cls.STATE_ATTRIBUTES):
+            raise StateRefused(cls.refusal(f"its attributes are not {list(cls.STATE_ATTRIBUTES)}"))
         if "core" in state and not isinstance(state["core"], dict):
-            raise StateRefused("its core state is not a dict")
+            raise StateRefused(cls.refusal("its core state is not a dict"))
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
-        """JSON (shortest round-trip reprs: every double comes back bit for bit; NaN and infinities too)."""
+        """JSON (shortest round-trip reprs: every double comes back bit for bit; NaN and infinities too); a
+        refusal of :meth:`_fmu_state_from_bytes` as a NUL byte and its reason, which no JSON begins with (the
+        C front refuses such a deserialized state with that reason)."""
+        if "refused" in state:
+            return b"\0" + str(state["refused"]).encode("utf-8", "replace")
         return json.dumps(state).encode("utf-8")
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
-        """The state of :meth:`_fmu_state_to_bytes`, or a refusal naming the problem, which
-        :meth:`_set_fmu_state` reports: never an exception (pythonfmu would make it fmi2Fatal)."""
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        """The state of :meth:`_fmu_state_to_bytes` if it has the shape of one of this class (checked here:
+        pythonfmu calls this on the class), or a refusal naming the problem: never an exception (pythonfmu
+        would make it fmi2Fatal). :meth:`_set_fmu_state` refuses a refusal too, in any host."""
         try:
-            return json.loads(state.decode("utf-8"))
+            parsed = json.loads(state.decode("utf-8"))
+            cls.state_problem(parsed)
+            return parsed
+        except StateRefused as problem:
+            return {"refused": str(problem)}
         except Exception as error:  # noqa: BLE001 - not JSON, too deep, ...: refused, never raised
-            return {"refused": f"its bytes are no JSON: {type(error).__name__}: {error}"}
+            return {"refused": cls.refusal(f"its bytes are no JSON: {type(error).__name__}: {error}")}

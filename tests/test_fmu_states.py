@@ -191,9 +191,9 @@ def header_and_content(data: bytes) -> tuple[bytes, dict]:
     return data[:76], json.loads(data[76:])
 
 
-def with_content(header: bytes, content: dict) -> bytes:
+def with_content(header: bytes, content: dict | bytes) -> bytes:
     """A serialized state with new content and a header made valid for it (length and CRC32): a forgery."""
-    payload = json.dumps(content).encode()
+    payload = content if isinstance(content, bytes) else json.dumps(content).encode()
     head = bytearray(header[:72])
     head[64:72] = struct.pack("<Q", len(payload))
     return bytes(head) + struct.pack("<I", zlib.crc32(payload, zlib.crc32(bytes(head)))) + payload
@@ -224,12 +224,16 @@ def test_broken_serialized_states_get_an_error_naming_the_problem_and_the_instan
         assert instance.deserialize(bad) == (ERROR, None), what
         assert instance.last_message().startswith("fmi2DeSerializeFMUstate: ") and named in instance.last_message()
         assert instance.set_state(saved) == OK
-    forged = with_content(header, content | {"initialized": 7})
-    status, state = instance.deserialize(forged)  # a valid CRC32: the slave checks the content when it is set
-    assert status == OK
-    assert instance.set_state(state) == ERROR
-    assert "initialized = 7: must be true or false" in instance.last_message()
+    forged = with_content(header, content | {"initialized": 7})  # a valid CRC32: the slave checks the content
+    assert instance.deserialize(forged) == (ERROR, None)
+    assert instance.last_message() == (f"fmi2DeSerializeFMUstate: the FMU state is not one of {content['model']}'s, "
+                                       "format 1: initialized = 7: must be true or false")
     assert instance.get_state()[0] == OK  # a legal fmi2GetFMUstate after it (was Fatal)
+    assert instance.deserialize(with_content(header, b'{"format": 1,'))[0] == ERROR
+    assert "its bytes are no JSON: JSONDecodeError" in instance.last_message()
+    assert instance.deserialize(with_content(header, content | {"core": 1}))[0] == ERROR
+    assert "its core state is not a dict" in instance.last_message()
+    assert instance.set_state(saved) == OK
     assert instance.set_state(saved) == OK and instance.do_step(0.0, TS) == OK
     instance.free()
 

@@ -11,15 +11,20 @@
      (outputs, fixed parameters after initialisation) gives fmi2Error and nothing is forwarded or written;
    - forwards the valid calls, with no allocation on the way;
    - answers the co-simulation step's fmi2SetReal of inputs and fmi2GetReal of outputs from a buffer it shares
-     with the Python slave, so that a step enters Python once, in fmi2DoStep (section "the shared values").
+     with the Python slave, so that a step enters Python once, in fmi2DoStep (section "the shared values");
+   - keeps the experiment's time: fmi2SetupExperiment refuses impossible times and tolerances, fmi2DoStep a
+     currentCommunicationPoint that is not the last successful time, which fmi2GetRealStatus answers;
+   - owns the FMU states: it recognises its own live states by address, so a foreign, freed or made-up state
+     is refused unread, and frames the serialized form with the GUID, a format version and a CRC32 (section
+     "FMU states").
 
    Status rules: a call that returns fmi2Error puts the instance in state Error (FMI 2.0: the simulation
    cannot go on; getters, fmi2Reset, fmi2SetFMUstate, fmi2FreeInstance stay allowed). fmi2Fatal puts it in
    state Fatal: every later call returns fmi2Fatal and nothing reaches pythonfmu again, not even
    fmi2FreeInstance (pythonfmu has released the instance's Python objects by then). fmi2Discard from
-   fmi2DoStep leaves the instance in StepComplete, as in the Reference-FMUs. fmi2ExitInitializationMode returns
-   fmi2Error when the model logged an fmi2Error message during the call (pythonfmu itself can only return OK or
-   Fatal there). fmi2FreeInstance ignores an instance it does not know, so a repeated call is harmless.
+   fmi2DoStep leaves the instance in StepComplete, as in the Reference-FMUs. fmi2ExitInitializationMode and
+   the state functions return fmi2Error when the model logged an fmi2Error message during the call (pythonfmu
+   itself can only return OK or Fatal there). fmi2FreeInstance ignores an instance it does not know, so a repeated call is harmless.
 
    Logging: pythonfmu always logs to the front; messages of status Error and Fatal, and the front's own, always
    reach the host's logger; the others only with logging on and, if categories were set, in one of them.
@@ -1178,6 +1183,33 @@ static const char *serial_problem(const Instance *in, const unsigned char *bytes
     return NULL;
 }
 
+/* A deserialized pythonfmu state whose content the Python slave refused: it serializes as a NUL byte and the
+   reason (fmu_plant/fmi_slave.py, _fmu_state_to_bytes), which no JSON begins with. Then the state is freed and
+   the call refused with that reason; else status. */
+static fmi2Status refused_content(Instance *in, fmi2FMUstate taken, fmi2Status status) {
+    const char *function = "fmi2DeSerializeFMUstate";
+    size_t size = 0;
+    capture(in);
+    fmi2Status got = captured(in, function, inner.SerializedFMUstateSize(in->inner, taken, &size));
+    char *content = NULL;
+    if (got <= fmi2Warning && (content = malloc(size + 1)) == NULL) {
+        got = fail(in, "%s: out of memory", function);
+    }
+    if (got <= fmi2Warning) {
+        capture(in);
+        got = captured(in, function, inner.SerializeFMUstate(in->inner, taken, content, size));
+    }
+    if (got <= fmi2Warning && size > 0 && content[0] == '\0') {
+        content[size] = '\0';
+        got = fail(in, "%s: %.900s", function, content + 1);
+    }
+    if (got > fmi2Warning && got != fmi2Fatal) {
+        inner.FreeFMUstate(in->inner, &taken);
+    }
+    free(content);
+    return got > fmi2Warning ? got : status;
+}
+
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     BEGIN("fmi2DeSerializeFMUstate", MASK_FMUstate)
@@ -1197,6 +1229,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         if (taken != NULL && status != fmi2Fatal) {
             inner.FreeFMUstate(in->inner, &taken);
         }
+        return status;
+    }
+    status = refused_content(in, taken, status);
+    if (status > fmi2Warning) {
         return status;
     }
     SavedState *saved = new_state(in);
