@@ -17,7 +17,10 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
 - a step whose outputs are not finite (the model diverged) returns fmi2Discard naming the output and the
   time, and keeps the outputs of the last good step; a message about a divergence says "diverged" (the
   master reports such a stop as a divergence);
-- any other failure inside a step is logged with its reason and also returns fmi2Discard.
+- any other failure inside a step is logged with its reason and also returns fmi2Discard;
+- an FMU state of another shape (another FMU's, another format, forged) is logged as an error naming the
+  problem when it is deserialized or set, and nothing is restored (the front returns fmi2Error); a state
+  restores everything a later step depends on, and checks no input (the step that uses them does).
 
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
 references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
