@@ -188,8 +188,8 @@ LOOSE = [  # each was converted silently, or ended in a traceback
     ("plant", "encoder_counts", 4294971392, "4294971392 (an integer) is not an Integer in [0, 2147483647]"),
     ("plant", "noise_seed", 1e300, "1e+300 (a float) is not an Integer in [-2147483648, 2147483647]"),
     ("plant", "encoder_counts", math.nan, "nan (a float) is not an Integer in [0, 2147483647]"),
-    ("plant", "m_m", True, "True (a boolean) is not a Real in [0.0, inf] kg"),
-    ("plant", "m_m", "0.3", "'0.3' (a string) is not a Real in [0.0, inf] kg"),
+    ("plant", "m_m", True, "True (a boolean) is not a Real in [2.2250738585072014e-308, inf] kg"),
+    ("plant", "m_m", "0.3", "'0.3' (a string) is not a Real in [2.2250738585072014e-308, inf] kg"),
     ("controller", "use_reference_inputs", "false", "'false' (a string) is not a Boolean (true or false)"),
     ("controller", "use_reference_inputs", 0, "0 (an integer) is not a Boolean (true or false)"),
 ]
