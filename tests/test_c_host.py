@@ -131,6 +131,18 @@ def test_valgrind_finds_no_memory_error_from_load_to_exit(host: Path, unpacked: 
     assert (done.returncode, done.stdout, done.stderr) == (0, "steps 20\n", "")
 
 
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_finds_no_memory_error_in_the_misuses_freed_and_made_up_states_included(
+        host: Path, unpacked: dict[str, Path]) -> None:
+    """The front looks a state up in its list before it reads it: a freed or made-up state is never touched."""
+    valgrind = (shutil.which("valgrind"), "--error-exitcode=99", f"--suppressions={SUPPRESSIONS}", "-q")
+    refs = references(unpacked["TrasPlant"])
+    done = run_host(host, unpacked["TrasPlant"], "TrasPlant", "bad", refs["reals"], refs["output"], refs["integer"],
+                    refs["fixed"], refs["fixed"], "-1.0", prefix=valgrind)
+    assert done.returncode == 0 and done.stdout.endswith(" checks, 0 failures\n"), done.stdout + done.stderr
+    assert "==" not in done.stderr  # no valgrind report
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_a_masters_inputs_and_outputs_read_back_as_python_has_them(host: Path, unpacked: dict[str, Path],
                                                                     model: str) -> None:
