@@ -24,7 +24,8 @@
    fmi2FreeInstance (pythonfmu has released the instance's Python objects by then). fmi2Discard from
    fmi2DoStep leaves the instance in StepComplete, as in the Reference-FMUs. fmi2ExitInitializationMode and
    the state functions return fmi2Error when the model logged an fmi2Error message during the call (pythonfmu
-   itself can only return OK or Fatal there). fmi2FreeInstance ignores an instance it does not know, so a repeated call is harmless.
+   itself can only return OK or Fatal there). fmi2FreeInstance ignores an instance it does not know, so a
+   repeated call is harmless.
 
    Logging: pythonfmu always logs to the front; messages of status Error and Fatal, and the front's own, always
    reach the host's logger; the others only with logging on and, if categories were set, in one of them.
@@ -863,8 +864,9 @@ SETTER(String, STRING, fmi2String, 0, (void)status)
               76           pythonfmu's bytes
    fmi2DeSerializeFMUstate checks all of it before pythonfmu sees a byte: too short, not a state, another format,
    another FMU's GUID, a length that is not the rest (truncated or extended), a CRC that does not match
-   (corrupted). The Python slave then checks the content's shape, so a state forged with a valid CRC is refused
-   too (at fmi2SetFMUstate, naming the problem), and a problem it logs makes the call return fmi2Error. */
+   (corrupted). The Python slave then checks the content's shape as it deserializes it, so a state forged with a
+   valid CRC is refused too, with the slave's reason (refused_content); a problem it logs in any state function
+   makes the call return fmi2Error. */
 #define STATE_MARK "TRFS"
 #define STATE_FORMAT 1u
 #define GUID_BYTES 40
@@ -1214,7 +1216,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                                    fmi2FMUstate *FMUstate) {
     BEGIN("fmi2DeSerializeFMUstate", MASK_FMUstate)
     if (serializedState == NULL || FMUstate == NULL) {
-        return fail(in, "fmi2DeSerializeFMUstate: %s is NULL", serializedState == NULL ? "serializedState" : "FMUstate");
+        return fail(in, "fmi2DeSerializeFMUstate: %s is NULL",
+                    serializedState == NULL ? "serializedState" : "FMUstate");
     }
     const unsigned char *bytes = (const unsigned char *)serializedState;
     char why[512];
