@@ -27,10 +27,10 @@ class PlantSlave(DeclaredSlave):
               min=0.0),
         param("rotor_model", 0, "Rotor model: " + "; ".join(f"{k} = {v}" for k, v in ROTOR_MODELS.items()),
               min=0, max=max(ROTOR_MODELS)),
-        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
-        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
+        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
+        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
     ) + ROTOR_PARAMETERS + (
         param("encoder_counts", _DEFAULTS.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
@@ -44,7 +44,8 @@ class PlantSlave(DeclaredSlave):
         param("psi_0", _DEFAULTS.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
         param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
         param("max_substep", _DEFAULTS.max_substep, "Longest RK4 substep inside a communication step; a step may "
-              f"need at most {MAX_SUBSTEPS} of them", "s", min=MIN_SUBSTEP),
+              f"need at most {MAX_SUBSTEPS} of them; with rotor_model = 1 at most 2.5 times the rotors' shortest "
+              "lag (K_main, K_tail)", "s", min=MIN_SUBSTEP),
         input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("tau_dist_phi", 0.0, "Disturbance torque on the azimuth axis", "N.m"),
