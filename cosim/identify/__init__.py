@@ -1,0 +1,10 @@
+"""Identification of the plant from an open-loop experiment, through the plant FMU.
+
+- :mod:`.excitation`: the PWM profile to play on a rig, and the ranges it keeps to;
+- :mod:`.experiment`: the experiment CSV format, its reader (every bad-data case one line) and writer;
+- :mod:`.plant_run`: the plant FMU driven by a recorded PWM at the recording's sample period;
+- :mod:`.fit`: the output-error least-squares fit and its statistics;
+- :mod:`.pool`: the plant simulations of a finite-difference Jacobian on worker processes;
+- :mod:`.report`: ``identified.toml``, ``report.md`` and the figures;
+- :mod:`.commands`: ``tras-cosim experiment ident`` and ``tras-cosim identify``.
+"""
