@@ -56,9 +56,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .master import run_scenario
     from .report import write_report
-    from .scenario import load_scenario
+    from .scenario import load_scenario, with_start_values_from
 
     scenario = load_scenario(args.scenario)
+    for path in args.start_values or []:
+        scenario = with_start_values_from(scenario, str(path), Path.cwd(), "--start-values")
     if args.coupling:
         from dataclasses import replace
         scenario = replace(scenario, coupling=args.coupling)
@@ -209,6 +211,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, help="results folder (default: results/NAME)")
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling order (default: the scenario's)")
+    p.add_argument("--start-values", type=Path, action="append", metavar="FILE",
+                   help="start values over the scenario's, from a file of [start_values.*] tables such as "
+                        "identify's identified.toml (repeatable, later files win)")
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("--no-report", action="store_true",
                    help="results only: no report.md and figures (write them later with 'tras-cosim report DIR')")
@@ -257,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repository root (default: cross-check/ in the build folder, see 'build --help')")
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.set_defaults(handler=cmd_crosscheck)
+
+    from .identify.commands import add_parsers
+    add_parsers(sub, FMU_DIR_HELP)
     return parser
 
 

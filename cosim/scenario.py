@@ -14,6 +14,11 @@ Keys (all optional but ``stop_time``)::
     to = "plant.tau_dist_phi"
     times = [0.0, 30.0]             # s, increasing; the value holds from each time to the next
     values = [0.0, 0.02]
+
+A scenario file may also take start values from other files (an ``identified.toml`` of ``tras-cosim identify``),
+relative to its own folder; their values replace the scenario's own for the variables they name::
+
+    start_values_from = "fit/identified.toml"     # or a list of files, later ones winning
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ from .system import Endpoint
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 COUPLINGS = ("gauss-seidel", "jacobi")
 _KEYS = {"name", "description", "start_time", "stop_time", "step_size", "coupling", "start_values", "signals"}
+START_VALUES_FROM = "start_values_from"
+"""The key of a scenario or campaign file naming files whose start values it takes."""
 
 
 @dataclass(frozen=True)
@@ -144,7 +151,35 @@ def read_named_toml(name_or_path: str | Path, folder: Path, kind: str) -> tuple[
     return path, read_toml(path)
 
 
+def load_start_values(path: Path) -> dict[str, dict[str, Any]]:
+    """The ``[start_values.<component>]`` tables of a TOML file; a ConfigError names a file without them."""
+    path = Path(path)
+    values = read_toml(path).get("start_values")
+    if not (isinstance(values, dict) and values and all(isinstance(v, dict) for v in values.values())):
+        raise ConfigError(f"{path.name}: needs [start_values.<component>] tables (as identified.toml has)")
+    return values
+
+
+def with_start_values_from(scenario: Scenario, files: Any, folder: Path, where: str) -> Scenario:
+    """The scenario with the start values of ``files`` (a path or a list of them, relative to ``folder``),
+    later files winning over earlier ones and all over the scenario's own."""
+    if isinstance(files, str):
+        files = [files]
+    if not (isinstance(files, list) and all(isinstance(f, str) for f in files)):
+        raise ConfigError(f"{where}: key {START_VALUES_FROM!r} must be a file name or a list of them")
+    for name in files:
+        try:
+            tables = load_start_values(folder / name)
+        except ConfigError as error:
+            raise ConfigError(f"{where}: key {START_VALUES_FROM!r}: {error}") from None
+        for component, values in tables.items():
+            scenario = scenario.with_start_values(component, values)
+    return scenario
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """A built-in scenario by name (``paper``, ``robust``) or a scenario TOML file by path."""
     path, data = read_named_toml(name_or_path, SCENARIO_DIR, "scenario")
-    return parse_scenario(data, path.name, path.stem)
+    files = data.pop(START_VALUES_FROM, None)
+    scenario = parse_scenario(data, path.name, path.stem)
+    return scenario if files is None else with_start_values_from(scenario, files, path.parent, path.name)

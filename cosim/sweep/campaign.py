@@ -8,6 +8,7 @@ Layout (``cosim/campaigns/robust-200.toml`` is a complete example)::
     runs = 200                          # N; run indices are 0 .. N-1
     seed = 2026                         # master seed: run i draws from numpy default_rng([seed, i])
     stop_time = 60.0                    # s, optional: overrides the base scenario's
+    start_values_from = "fit/identified.toml"  # optional: start values over the base scenario's (its nominal)
     max_abs_angle = 3.141592653589793   # rad, optional: |phi| or |psi| beyond it is a diverged run
 
     [parameters.plant]                  # any parameter of any component, by FMU variable name
@@ -37,7 +38,14 @@ from pathlib import Path
 from typing import Any
 
 from ..config_errors import ConfigError, finite_number, safe_name
-from ..scenario import Scenario, load_scenario, parse_scenario, read_named_toml
+from ..scenario import (
+    START_VALUES_FROM,
+    Scenario,
+    load_scenario,
+    parse_scenario,
+    read_named_toml,
+    with_start_values_from,
+)
 from ..system import Endpoint
 from .scenario_toml import scenario_data
 
@@ -52,7 +60,7 @@ MAX_RUNS = 100_000
 measured 20 full runs per minute of a 2-worker pool (docs/sweeps.md), 3.5 days of computing."""
 
 _KEYS = {"name", "description", "scenario", "runs", "seed", "stop_time", "max_abs_angle", "parameters",
-         "noise", "disturbances"}
+         "noise", "disturbances", START_VALUES_FROM}
 IDENTITY_EXCLUDED = ("runs", "description")
 """Keys that may change between invocations on one output folder: more runs extend a campaign."""
 
@@ -185,6 +193,8 @@ def parse_campaign(data: dict[str, Any], where: str, default_name: str, folder: 
     if unknown:
         raise ConfigError(f"{where}: unknown key {sorted(unknown)[0]!r}")
     scenario = _base_scenario(data, where, folder)
+    if START_VALUES_FROM in data:
+        scenario = with_start_values_from(scenario, data[START_VALUES_FROM], folder or Path.cwd(), where)
     runs = _integer(data, "runs", where, 1, MAX_RUNS)
     seed = _integer(data, "seed", where, 0)
     max_abs_angle = finite_number(data.get("max_abs_angle", DEFAULT_MAX_ABS_ANGLE), "max_abs_angle", where)
