@@ -91,6 +91,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.identify:
+        from .identify.bench import run_identify_benchmark
+
+        return run_identify_benchmark(args.fmu_dir)
     if args.sweep:
         from .sweep.bench import run_sweep_benchmark
 
@@ -233,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")
+    p.add_argument("--identify", action="store_true",
+                   help="the default fit of a 60 s experiment instead: its time and recovery errors")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP + "; with --identify")
     p.set_defaults(handler=cmd_bench)
 
     p = sub.add_parser("sweep", help="a robustness campaign (built-in name or TOML path), resumable")

@@ -108,7 +108,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     print(f"validate the controller on the fitted plant: tras-cosim run robust-rig --start-values "
           f"{shlex.quote(str(out / IDENTIFIED))}")
     if not result.converged:
-        print(f"tras-cosim: identify: the fit did {NOT_CONVERGED.lower()} ({result.message}); the best estimate is "
+        print(f"tras-cosim: identify: the fit did not converge ({result.message}); the best estimate is "
               f"written, marked {NOT_CONVERGED}", file=sys.stderr)
         return 1
     return 0

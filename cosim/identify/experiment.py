@@ -128,8 +128,8 @@ def check_experiment(columns: dict[str, np.ndarray], where: str) -> Experiment:
     steps = np.diff(time)
     bad = np.flatnonzero(steps <= 0.0)
     if bad.size:
-        raise ExperimentError(f"{where}: time does not increase at data row {bad[0] + 2} ({time[bad[0]]!r} s, then "
-                              f"{time[bad[0] + 1]!r} s)")
+        raise ExperimentError(f"{where}: time does not increase at data row {bad[0] + 2} ({float(time[bad[0]])!r} s, then "
+                              f"{float(time[bad[0] + 1])!r} s)")
     period = (time[-1] - time[0]) / (samples - 1)
     if not MIN_PERIOD * (1 - PERIOD_TOLERANCE) <= period <= MAX_PERIOD * (1 + PERIOD_TOLERANCE):
         raise ExperimentError(f"{where}: the sample period is {period * 1e3:.4g} ms, outside the "
@@ -143,7 +143,7 @@ def check_experiment(columns: dict[str, np.ndarray], where: str) -> Experiment:
     for name in ("u_main", "u_tail"):
         outside = np.flatnonzero(np.abs(columns[name]) > 1.0)
         if outside.size:
-            raise ExperimentError(f"{where}: column {name!r} is {columns[name][outside[0]]!r} at data row "
+            raise ExperimentError(f"{where}: column {name!r} is {float(columns[name][outside[0]])!r} at data row "
                                   f"{outside[0] + 1}, outside the PWM range [-1, 1]")
     return Experiment(columns, float(period), where)
 

@@ -36,8 +36,9 @@ FIT_SPACING = 0.01
 """s between fit points where the PWM holds (at least the sample period): 100 per second resolve the plant's
 slowest-to-fastest dynamics (0.15 s rotor lags up to 4 s azimuth swings), and cost a tenth of every 1 ms sample."""
 FIT_SUBSTEP = 0.005
-"""s: the plant's RK4 substep during the fit (``max_substep``), unless the start values set one; against the
-1 ms default it changes the angles by less than 1e-8 rad and costs a fifth."""
+"""s: the plant's RK4 substep during the fit (``max_substep``), unless the start values set one. Against the 1 ms
+default, over the 60 s experiment, it changes the angles by less than 1e-10 rad with rotor_model = 0 and 1.1e-6 rad
+with 1 (a thousandth of the encoder noise), and halves to thirds the time of a simulation (measured)."""
 REST_WINDOW = 1.0
 """s: the initial angles are the mean of the samples before the PWM first changes, at most this long."""
 ANGLE_SIGNALS = {"phi_m": "phi", "psi_m": "psi"}

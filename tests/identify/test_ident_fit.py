@@ -1,0 +1,114 @@
+"""The output-error fit through the plant FMU: recovery, intervals, rotor gains from tachometers, non-convergence."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.identify.bench import ROTOR_TRUTH, SENSORS, TRUTH
+from cosim.identify.excitation import SAFE, design
+from cosim.identify.experiment import read_experiment
+from cosim.identify.fit import DEFAULT_PARAMETERS, identify
+from cosim.identify.synthetic import record
+
+NOISELESS = {"encoder_counts": 0}
+
+
+def relative_errors(result, truth: dict[str, float]) -> dict[str, float]:
+    return {p.name: abs(v / truth[p.name] - 1.0) for p, v in zip(result.parameters, result.values, strict=True)}
+
+
+def covered(result, truth: dict[str, float]) -> list[bool]:
+    return [bool(low <= truth[p.name] <= high) for p, (low, high) in zip(result.parameters, result.intervals,
+                                                                         strict=True)]
+
+
+def test_without_noise_or_quantisation_the_fit_finds_the_truth(plant_fmu: Path) -> None:
+    experiment, scale = record(plant_fmu, 24.0, 0.01, 3, {**TRUTH, **NOISELESS})
+    assert scale == 1.0
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=0)
+    assert result.converged
+    assert max(relative_errors(result, TRUTH).values()) < 1e-4
+    assert max(result.rms().values()) < 1e-5  # rad: against an encoder count of 1.5e-3
+
+
+def test_with_quantised_noisy_encoders_the_fit_recovers_within_3_percent_and_covers(plant_fmu: Path) -> None:
+    experiment, _ = record(plant_fmu, 30.0, 0.005, 4, {**TRUTH, **SENSORS, "noise_seed": 4})
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=1)
+    assert result.converged
+    assert max(relative_errors(result, TRUTH).values()) < 0.03
+    assert all(covered(result, TRUTH))
+    # the residuals are the encoder noise and quantisation: 1 mrad and 1.53 mrad / sqrt(12)
+    assert all(np.sqrt(1e-6 + (2 * np.pi / 4096) ** 2 / 12) == pytest.approx(rms, rel=0.1)
+               for rms in result.rms().values())
+    assert not result.poorly_excited()
+
+
+@pytest.mark.slow
+def test_the_intervals_cover_the_truth_over_seeds(plant_fmu: Path) -> None:
+    """Five noise seeds, three parameters each: at 95 % coverage, 13 or fewer of 15 covered has a chance of 17 %,
+    12 or fewer of 3 %; every truth must be covered at least 4 times of 5 and 13 of 15 overall."""
+    hits = []
+    for seed in range(5):
+        experiment, _ = record(plant_fmu, 30.0, 0.005, 1, {**TRUTH, **SENSORS, "noise_seed": 100 + seed})
+        hits.append(covered(identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=1), TRUTH))
+    hits = np.array(hits)
+    assert hits.sum() >= 13 and hits.sum(axis=0).min() >= 4, hits
+
+
+@pytest.mark.slow
+def test_rotor_gains_off_by_20_percent_are_recovered_from_the_tachometers(plant_fmu: Path) -> None:
+    truth = {**TRUTH, **ROTOR_TRUTH}
+    experiment, _ = record(plant_fmu, 40.0, 0.005, 2, {**truth, **SENSORS, "noise_seed": 2, "rotor_model": 1})
+    assert experiment.speeds == ("omega_main", "omega_tail")
+    result = identify(experiment, plant_fmu, [*DEFAULT_PARAMETERS, *ROTOR_TRUTH], rotor_model=1)
+    assert result.converged and result.signals[2:] == ["omega_main", "omega_tail"]
+    errors = relative_errors(result, truth)
+    assert max(errors[name] for name in ROTOR_TRUTH) < 0.05
+    assert max(errors[name] for name in DEFAULT_PARAMETERS) < 0.03
+
+
+def test_the_excitation_keeps_to_its_safe_ranges_and_starts_and_ends_at_rest() -> None:
+    for seed in range(20):
+        time, u = design(60.0, 0.001, seed)
+        assert SAFE["u_main"].low <= u[:, 0].min() and u[:, 0].max() <= SAFE["u_main"].high
+        assert SAFE["u_tail"].low <= u[:, 1].min() and u[:, 1].max() <= SAFE["u_tail"].high
+        rest = (time < 3.0) | (time >= 57.0)
+        assert not u[rest].any() and u[~rest, 0].min() > 0.15 and np.abs(u[:, 1]).max() > 0.1
+
+
+def test_experiment_ident_writes_the_profile_and_the_plant_response(tmp_path: Path, plant_fmu: Path,
+                                                                    capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "exp"
+    assert main(["experiment", "ident", "--out", str(out), "--duration", "20", "--sample-period", "0.01",
+                 "--seed", "5", "--fmu-dir", str(plant_fmu.parent)]) == 0
+    assert "safe ranges kept: u_main [0, 0.45]" in capsys.readouterr().out
+    excitation = np.loadtxt(out / "excitation.csv", delimiter=",", skiprows=1)
+    assert (out / "excitation.csv").read_text().splitlines()[0] == '"time","u_main","u_tail"'
+    experiment = read_experiment(out / "experiment.csv")
+    time, u = design(20.0, 0.01, 5)
+    assert np.array_equal(excitation, np.column_stack([time, u])) and np.array_equal(experiment.u, u)
+    quantum = 2 * np.pi / 4096  # the plant's default encoders
+    assert np.allclose(experiment.columns["phi_m"] / quantum, np.round(experiment.columns["phi_m"] / quantum))
+    assert SAFE["psi"].low <= experiment.columns["psi_m"].min() and experiment.columns["psi_m"].max() < 0.5
+
+
+def test_a_fit_that_does_not_converge_says_so_and_writes_its_best_estimate_marked(
+        tmp_path: Path, plant_fmu: Path, capsys: pytest.CaptureFixture) -> None:
+    experiment_dir, fit_dir = tmp_path / "exp", tmp_path / "fit"
+    truth = tmp_path / "truth.toml"
+    truth.write_text("[start_values.plant]\n" + "".join(f"{k} = {v!r}\n" for k, v in TRUTH.items()))
+    assert main(["experiment", "ident", "--out", str(experiment_dir), "--duration", "20", "--sample-period", "0.01",
+                 "--start-values", str(truth), "--fmu-dir", str(plant_fmu.parent)]) == 0
+    capsys.readouterr()
+    assert main(["identify", str(experiment_dir / "experiment.csv"), "--out", str(fit_dir), "--max-evaluations", "2",
+                 "--workers", "0", "--fmu-dir", str(plant_fmu.parent)]) == 1
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "the fit did not converge" in error and "marked NOT CONVERGED" in error
+    identified = (fit_dir / "identified.toml").read_text()
+    assert identified.startswith("# NOT CONVERGED: ")
+    assert "**NOT CONVERGED**" in (fit_dir / "report.md").read_text()
+    assert (fit_dir / "fit_signals.png").is_file() and (fit_dir / "fit_residuals.png").is_file()
