@@ -5,6 +5,8 @@
 - :mod:`.plant_run`: the plant FMU driven by a recorded PWM at the recording's sample period;
 - :mod:`.fit`: the output-error least-squares fit and its statistics;
 - :mod:`.pool`: the plant simulations of a finite-difference Jacobian on worker processes;
-- :mod:`.report`: ``identified.toml``, ``report.md`` and the figures;
+- :mod:`.synthetic`: the plant FMU's own response to the excitation, as an experiment;
+- :mod:`.report`: ``identified.toml``, ``report.md`` and the figures (:mod:`.files`: each whole or absent);
+- :mod:`.bench`: the timed default fit of a 60 s experiment;
 - :mod:`.commands`: ``tras-cosim experiment ident`` and ``tras-cosim identify``.
 """

@@ -122,7 +122,8 @@ def add_parsers(sub: Any, fmu_dir_help: str) -> None:
                          description="Write DIR/excitation.csv (time,u_main,u_tail: the PWM profile to play on the "
                                      "rig) and DIR/experiment.csv (the plant FMU's response, in the experiment "
                                      "format). Safe ranges kept: " + ", ".join(f"{n} {r}" for n, r in SAFE.items()))
-    q.add_argument("--out", type=Path, default=DEFAULT_EXPERIMENT_DIR, help=f"folder (default: {DEFAULT_EXPERIMENT_DIR})")
+    q.add_argument("--out", type=Path, default=DEFAULT_EXPERIMENT_DIR,
+                   help=f"folder (default: {DEFAULT_EXPERIMENT_DIR})")
     q.add_argument("--start-values", default=None, metavar="SCENARIO",
                    help="the plant's start values: a scenario (built-in name or file) or an identified.toml")
     q.add_argument("--duration", type=float, default=60.0, help="s (default 60)")
@@ -136,18 +137,20 @@ def add_parsers(sub: Any, fmu_dir_help: str) -> None:
                                    "report.md and the figures into --out.")
     p.add_argument("experiment", metavar="EXPERIMENT.csv", help="the recording, in the experiment format (README)")
     p.add_argument("--params", default=",".join(DEFAULT_PARAMETERS),
-                   help=f"Real parameters of the plant to fit, separated by commas (default {','.join(DEFAULT_PARAMETERS)})")
+                   help="Real parameters of the plant to fit, separated by commas "
+                        f"(default {','.join(DEFAULT_PARAMETERS)})")
     p.add_argument("--rotor-model", type=int, choices=(0, 1), default=0,
                    help="the plant's rotor model; with 1 the recorded rotor speeds are fitted too (default 0)")
     p.add_argument("--out", type=Path, default=None, help="folder (default: results/identify/EXPERIMENT)")
     p.add_argument("--start-values", default=None, metavar="SCENARIO",
                    help="the plant's other settings and initial values: a scenario or an identified.toml")
     p.add_argument("--spacing", type=float, default=FIT_SPACING,
-                   help=f"s between compared samples where the PWM holds; 0 compares every sample (default {FIT_SPACING})")
+                   help="s between compared samples where the PWM holds; 0 compares every sample "
+                        f"(default {FIT_SPACING})")
     p.add_argument("--workers", type=int, default=None, help="worker processes for the Jacobian (default: the cores)")
     p.add_argument("--max-evaluations", type=int, default=MAX_EVALUATIONS,
-                   help="the solver's evaluations at most, its Jacobians not counted; a fit that needs more is written, "
-                        f"marked {NOT_CONVERGED} (default {MAX_EVALUATIONS})")
+                   help="the solver's evaluations at most, its Jacobians not counted; a fit that needs more is "
+                        f"written, marked {NOT_CONVERGED} (default {MAX_EVALUATIONS})")
     p.add_argument("--fmu-dir", type=Path, default=None, help=fmu_dir_help)
     p.set_defaults(handler=cmd_identify)
 

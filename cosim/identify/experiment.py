@@ -19,7 +19,6 @@ is either whole or absent.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +26,7 @@ import numpy as np
 
 from ..config_errors import ConfigError
 from ..recording import csv_rows
+from .files import write_atomically
 
 REQUIRED = ("time", "u_main", "u_tail", "phi_m", "psi_m")
 SPEEDS = ("omega_main", "omega_tail")
@@ -128,8 +128,8 @@ def check_experiment(columns: dict[str, np.ndarray], where: str) -> Experiment:
     steps = np.diff(time)
     bad = np.flatnonzero(steps <= 0.0)
     if bad.size:
-        raise ExperimentError(f"{where}: time does not increase at data row {bad[0] + 2} ({float(time[bad[0]])!r} s, then "
-                              f"{float(time[bad[0] + 1])!r} s)")
+        raise ExperimentError(f"{where}: time does not increase at data row {bad[0] + 2} "
+                              f"({float(time[bad[0]])!r} s, then {float(time[bad[0] + 1])!r} s)")
     period = (time[-1] - time[0]) / (samples - 1)
     if not MIN_PERIOD * (1 - PERIOD_TOLERANCE) <= period <= MAX_PERIOD * (1 + PERIOD_TOLERANCE):
         raise ExperimentError(f"{where}: the sample period is {period * 1e3:.4g} ms, outside the "
@@ -151,13 +151,8 @@ def check_experiment(columns: dict[str, np.ndarray], where: str) -> Experiment:
 def write_csv_atomically(path: Path, names: list[str], data: np.ndarray) -> None:
     """``path`` with a quoted header and one row per line (the project's CSV layout), written to a temporary
     file beside it and renamed, so that it is whole or absent."""
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.partial")
-    try:
-        temporary.write_bytes((",".join(f'"{n}"' for n in names) + "\n").encode() + csv_rows(data))
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
+    text = (",".join(f'"{n}"' for n in names) + "\n").encode() + csv_rows(data)
+    write_atomically(path, lambda temporary: temporary.write_bytes(text))
 
 
 def write_experiment(path: Path, experiment: Experiment) -> None:

@@ -136,7 +136,8 @@ class FitResult:
         return found
 
 
-def fit_parameters(names: list[str], variables: Mapping[str, Any], start_values: Mapping[str, Any]) -> list[FitParameter]:
+def fit_parameters(names: list[str], variables: Mapping[str, Any],
+                   start_values: Mapping[str, Any]) -> list[FitParameter]:
     """The parameters ``names`` of the plant (``variables``: its model variables by name); a :class:`FitError`
     names one that is not a Real parameter, is named twice, or starts outside its bounds."""
     found = []

@@ -8,7 +8,6 @@ line of ``identified.toml``, the verdict of ``report.md`` and the figures' title
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..sweep.scenario_toml import _key, _value  # noqa: E402
+from .files import write_atomically  # noqa: E402
 from .fit import CORRELATION_LIMIT, FitResult  # noqa: E402
 
 IDENTIFIED = "identified.toml"
@@ -30,18 +30,10 @@ LABELS = {"phi_m": "azimuth phi", "psi_m": "pitch psi", "omega_main": "main roto
           "omega_tail": "tail rotor speed"}
 
 
-def _write_text(path: Path, text: str) -> None:
-    temporary = path.with_name(f".{path.name}.partial")
-    try:
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-
-
 def identified_toml(result: FitResult, source: str) -> str:
     """The text of ``identified.toml``."""
-    status = "converged" if result.converged else f"{NOT_CONVERGED}: best estimate after {result.evaluations} simulations"
+    status = ("converged" if result.converged
+              else f"{NOT_CONVERGED}: best estimate after {result.evaluations} simulations")
     lines = [f"# Plant parameters identified from {source} by 'tras-cosim identify' ({status}).",
              "# Take them into a scenario or a campaign with: start_values_from = \"PATH/identified.toml\"",
              "# or into a run with: tras-cosim run SCENARIO --start-values PATH/identified.toml",
@@ -125,15 +117,11 @@ def write_figures(result: FitResult, time: np.ndarray, out: Path) -> list[Path]:
             ax.legend(loc="best", fontsize=8)
         axes[-1, 0].set_xlabel("time t in s")
         fig.tight_layout()
-        path = out / name
-        temporary = path.with_name(f".{name}.partial.png")
         try:
-            fig.savefig(temporary, dpi=110)
-            os.replace(temporary, path)
+            write_atomically(out / name, lambda temporary, figure=fig: figure.savefig(temporary, dpi=110))
         finally:
-            temporary.unlink(missing_ok=True)
             plt.close(fig)
-        paths.append(path)
+        paths.append(out / name)
     return paths
 
 
@@ -142,6 +130,8 @@ def write_outputs(result: FitResult, out: Path, source: str, rotor_model: int, t
     """Every output into ``out`` (created), each file whole or absent."""
     out.mkdir(parents=True, exist_ok=True)
     paths = write_figures(result, time, out)
-    _write_text(out / REPORT, report_text(result, source, rotor_model, len(time), period))
-    _write_text(out / IDENTIFIED, identified_toml(result, source))
+    report = report_text(result, source, rotor_model, len(time), period)
+    write_atomically(out / REPORT, lambda temporary: temporary.write_text(report))
+    identified = identified_toml(result, source)
+    write_atomically(out / IDENTIFIED, lambda temporary: temporary.write_text(identified))
     return [out / IDENTIFIED, out / REPORT, *paths]
