@@ -288,12 +288,12 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
         base.setdefault(name, value)
     measured = np.column_stack([experiment.columns[name][points] for name in signals])
     sigma = np.array([noise_level(experiment.columns[name]) for name in signals])
-    run = PlantRun(fmu, experiment.u, experiment.period, outputs, base, points)
+    run = PlantRun(fmu, experiment.u, experiment.time, outputs, base, points)
     pool = None
     try:
         parameters = fit_parameters(names, run.variables, base)
         count = pool_workers(len(parameters), workers)
-        pool = SimulationPool(count, fmu, experiment.u, experiment.period, outputs, base, points) if count else None
+        pool = SimulationPool(count, fmu, experiment.u, experiment.time, outputs, base, points) if count else None
         problem = _Problem(parameters, run, pool, measured, sigma)
         theta0 = np.array([p.initial / p.scale for p in parameters])
         initial_simulated = problem.simulate(theta0)

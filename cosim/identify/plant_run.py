@@ -55,14 +55,14 @@ def fit_points(u: np.ndarray, every: int) -> np.ndarray:
 
 
 class PlantRun:
-    """The plant FMU driven by ``u`` (samples x 2: u_main, u_tail, one sample every ``period`` seconds),
+    """The plant FMU driven by ``u`` (samples x 2: u_main, u_tail) at the sample times ``time`` (s, from 0),
     reporting ``outputs`` at the samples ``points`` (default: all).
 
     ``base`` are start values set before each run's own (``simulate(values)``); both are checked against the
     FMU's variables by :class:`~cosim.fmu_instance.FmuInstance.set`.
     """
 
-    def __init__(self, fmu: Path, u: np.ndarray, period: float, outputs: Sequence[str],
+    def __init__(self, fmu: Path, u: np.ndarray, time: np.ndarray, outputs: Sequence[str],
                  base: Mapping[str, Any] | None = None, points: np.ndarray | None = None) -> None:
         self.instance = FmuInstance(Path(fmu), "plant")
         try:
@@ -74,7 +74,7 @@ class PlantRun:
             inside = np.setdiff1d(changes(self.u), self.points)
             if inside.size:
                 raise ValueError(f"the PWM changes at sample {inside[0]}, between two points")
-            self.period = float(period)
+            self.time = np.asarray(time, dtype=float)
             self.outputs = list(outputs)
             self.base = dict(base or {})
             self.in_port = self.instance.real_port(list(INPUTS))
@@ -82,7 +82,8 @@ class PlantRun:
             self.rows = np.zeros((len(self.points), len(self.outputs)))
             row_type = ctypes.c_double * len(self.outputs)
             self._views = [row_type.from_buffer(self.rows, 8 * len(self.outputs) * j) for j in range(len(self.points))]
-            self._steps = [(int(a) * self.period, int(b - a) * self.period, float(self.u[a, 0]), float(self.u[a, 1]),
+            self._steps = [(float(self.time[a]), float(self.time[b] - self.time[a]), float(self.u[a, 0]),
+                            float(self.u[a, 1]),
                             bool(j == 0 or np.any(self.u[a] != self.u[self.points[j - 1]])))
                            for j, (a, b) in enumerate(zip(self.points[:-1], self.points[1:], strict=True))]
             self.used = False

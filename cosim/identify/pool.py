@@ -24,11 +24,11 @@ _run: PlantRun | None = None
 """This worker's plant."""
 
 
-def _start(coordinator: int, fmu: Path, u: np.ndarray, period: float, outputs: Sequence[str],
+def _start(coordinator: int, fmu: Path, u: np.ndarray, time: np.ndarray, outputs: Sequence[str],
            base: Mapping[str, Any], points: np.ndarray) -> None:
     global _run
     _init_worker(coordinator)
-    _run = PlantRun(fmu, u, period, outputs, base, points)
+    _run = PlantRun(fmu, u, time, outputs, base, points)
 
 
 def _simulate(values: Mapping[str, Any]) -> np.ndarray | str:
@@ -42,13 +42,13 @@ def _simulate(values: Mapping[str, Any]) -> np.ndarray | str:
 class SimulationPool:
     """``workers`` processes, each with the plant of :class:`PlantRun` (same arguments)."""
 
-    def __init__(self, workers: int, fmu: Path, u: np.ndarray, period: float, outputs: Sequence[str],
+    def __init__(self, workers: int, fmu: Path, u: np.ndarray, time: np.ndarray, outputs: Sequence[str],
                  base: Mapping[str, Any], points: np.ndarray) -> None:
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         self.workers = workers
         self.executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start,
-                                            initargs=(os.getpid(), fmu, u, period, list(outputs), dict(base),
+                                            initargs=(os.getpid(), fmu, u, time, list(outputs), dict(base),
                                                       points))
         for _ in range(workers):  # start them now: they load the FMU while the first simulation runs here
             self.executor.submit(int)

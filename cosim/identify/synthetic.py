@@ -29,7 +29,7 @@ def record(fmu: Path, duration: float, period: float, seed: int,
     scale, problems = 1.0, []
     for _ in range(ATTEMPTS):
         time, u = design(duration, period, seed, scale)
-        with PlantRun(fmu, u, period, RECORDED + TRUE_ANGLES, start_values) as run:
+        with PlantRun(fmu, u, time, RECORDED + TRUE_ANGLES, start_values) as run:
             rows = run.simulate()
         problems = excursions({name: rows[:, len(RECORDED) + i] for i, name in enumerate(TRUE_ANGLES)}, time)
         problems += excursions({"u_main": u[:, 0], "u_tail": u[:, 1]}, time)
