@@ -90,11 +90,12 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if args.max_evaluations < 1:
         raise ConfigError(f"--max-evaluations must be at least 1, got {args.max_evaluations}")
     values = plant_start_values(args.start_values, fmu)
+    rotor_model = int(values.get("rotor_model", 0)) if args.rotor_model is None else args.rotor_model
     out = Path(args.out) if args.out else DEFAULT_IDENTIFY_DIR / Path(args.experiment).stem
-    result = identify(experiment, fmu, names, args.rotor_model, values, args.spacing, args.workers,
+    result = identify(experiment, fmu, names, rotor_model, values, args.spacing, args.workers,
                       args.max_evaluations)
     try:
-        written = write_outputs(result, out, Path(args.experiment).name, args.rotor_model, experiment.time,
+        written = write_outputs(result, out, Path(args.experiment).name, rotor_model, experiment.time,
                                 experiment.period)
     except OSError as error:
         raise ConfigError(f"{out}: cannot write: {error.strerror or error}") from None
@@ -139,8 +140,9 @@ def add_parsers(sub: Any, fmu_dir_help: str) -> None:
     p.add_argument("--params", default=",".join(DEFAULT_PARAMETERS),
                    help="Real parameters of the plant to fit, separated by commas "
                         f"(default {','.join(DEFAULT_PARAMETERS)})")
-    p.add_argument("--rotor-model", type=int, choices=(0, 1), default=0,
-                   help="the plant's rotor model; with 1 the recorded rotor speeds are fitted too (default 0)")
+    p.add_argument("--rotor-model", type=int, choices=(0, 1), default=None,
+                   help="the plant's rotor model; with 1 the recorded rotor speeds are fitted too (default: the "
+                        "start values', else 0)")
     p.add_argument("--out", type=Path, default=None, help="folder (default: results/identify/EXPERIMENT)")
     p.add_argument("--start-values", default=None, metavar="SCENARIO",
                    help="the plant's other settings and initial values: a scenario or an identified.toml")

@@ -80,7 +80,7 @@ def read_experiment(path: Path) -> Experiment:
     path = Path(path)
     where = path.name
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = path.read_bytes().decode("utf-8-sig")  # a leading byte-order mark is not part of the first name
     except OSError as error:
         raise ExperimentError(f"{where}: cannot read it: {error.strerror or error}") from None
     except UnicodeDecodeError as error:

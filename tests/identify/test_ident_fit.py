@@ -35,6 +35,14 @@ def test_without_noise_or_quantisation_the_fit_finds_the_truth(plant_fmu: Path) 
     assert max(result.rms().values()) < 1e-5  # rad: against an encoder count of 1.5e-3
 
 
+def test_with_quantised_encoders_alone_the_fit_recovers_within_a_tenth_of_a_percent(plant_fmu: Path) -> None:
+    experiment, _ = record(plant_fmu, 24.0, 0.01, 3, {**TRUTH, "encoder_counts": 4096})
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=0)
+    assert result.converged and max(relative_errors(result, TRUTH).values()) < 1e-3
+    quantum = 2 * np.pi / 4096
+    assert all(rms == pytest.approx(quantum / np.sqrt(12), rel=0.15) for rms in result.rms().values())
+
+
 def test_with_quantised_noisy_encoders_the_fit_recovers_within_3_percent_and_covers(plant_fmu: Path) -> None:
     experiment, _ = record(plant_fmu, 30.0, 0.005, 4, {**TRUTH, **SENSORS, "noise_seed": 4})
     result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=1)
