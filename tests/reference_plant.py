@@ -15,13 +15,16 @@ from fmu_plant.parameters import PARAMETERS_FILE, ROTORS_FILE
 
 
 def reference_plant(u_main: Callable[[float], float], u_tail: Callable[[float], float], step: float, t_end: float,
-                    rotor_speeds: bool = False) -> np.ndarray:
+                    rotor_speeds: bool = False, changes: dict[str, float] | None = None) -> np.ndarray:
     """Rows [phi, dphi, psi, dpsi] (rad, rad/s), plus [w_main, w_tail] (rpm) with ``rotor_speeds``, at every
-    ``step`` from rest at the rest pitch; the PWMs (saturated here) are held over each step."""
+    ``step`` from rest at the rest pitch; the PWMs (saturated here) are held over each step. ``changes`` replace
+    values of the data files (any key of their [plant] or [rotors] table)."""
     with open(PARAMETERS_FILE, "rb") as stream:
         p = tomllib.load(stream)["plant"]
     with open(ROTORS_FILE, "rb") as stream:
         r = tomllib.load(stream)["rotors"]
+    for name, value in (changes or {}).items():
+        (p if name in p else r)[name] = value
     table = np.genfromtxt(PARAMETERS_FILE.with_name("thrust_characteristics.csv"), delimiter=",", comments="#",
                           skip_header=4)
     u_col, F_main_col, F_tail_col, w_main_col, w_tail_col = table.T

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from reference_plant import reference_plant
 
 from cosim.cli import main
 from cosim.identify.bench import ROTOR_TRUTH, SENSORS, TRUTH
 from cosim.identify.excitation import SAFE, design
-from cosim.identify.experiment import read_experiment
+from cosim.identify.experiment import check_experiment, read_experiment
 from cosim.identify.fit import DEFAULT_PARAMETERS, identify
 from cosim.identify.synthetic import record
 
@@ -120,3 +121,22 @@ def test_a_fit_that_does_not_converge_says_so_and_writes_its_best_estimate_marke
     assert identified.startswith("# NOT CONVERGED: ")
     assert "**NOT CONVERGED**" in (fit_dir / "report.md").read_text()
     assert (fit_dir / "fit_signals.png").is_file() and (fit_dir / "fit_residuals.png").is_file()
+
+
+def test_an_experiment_from_an_independent_integration_is_fitted_as_well(plant_fmu: Path) -> None:
+    """The recording comes from the tests' own integration of eqs. (8)-(14) (DOP853, no code shared with the
+    plant), with the encoders' noise and quantisation added here: the fit through the FMU finds its parameters."""
+    period, duration = 0.01, 24.0
+    time, u = design(duration, period, 8)
+    states = reference_plant(lambda t: u[round(t / period), 0], lambda t: u[round(t / period), 1], period,
+                             duration, changes=TRUTH)
+    rng = np.random.default_rng(8)
+    quantum = 2 * np.pi / 4096
+    measured = {name: quantum * np.round((states[:, column] + rng.normal(0.0, 1e-3, len(time))) / quantum)
+                for name, column in (("phi_m", 0), ("psi_m", 2))}
+    experiment = check_experiment({"time": time, "u_main": u[:, 0], "u_tail": u[:, 1], **measured}, "independent")
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=0)
+    assert result.converged
+    assert max(relative_errors(result, TRUTH).values()) < 0.03
+    errors = np.array([value - TRUTH[name] for name, value in zip(result.names, result.values, strict=True)])
+    assert np.all(np.abs(errors) < 4.0 * result.standard_errors)  # the coverage itself: over seeds, above
