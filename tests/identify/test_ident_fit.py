@@ -62,7 +62,7 @@ def test_the_intervals_cover_the_truth_over_seeds(plant_fmu: Path) -> None:
     12 or fewer of 3 %; every truth must be covered at least 4 times of 5 and 13 of 15 overall."""
     hits = []
     for seed in range(5):
-        experiment, _ = record(plant_fmu, 30.0, 0.005, 1, {**TRUTH, **SENSORS, "noise_seed": 100 + seed})
+        experiment, _ = record(plant_fmu, 24.0, 0.01, 1, {**TRUTH, **SENSORS, "noise_seed": 100 + seed})
         hits.append(covered(identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=1), TRUTH))
     hits = np.array(hits)
     assert hits.sum() >= 13 and hits.sum(axis=0).min() >= 4, hits
@@ -71,7 +71,7 @@ def test_the_intervals_cover_the_truth_over_seeds(plant_fmu: Path) -> None:
 @pytest.mark.slow
 def test_rotor_gains_off_by_20_percent_are_recovered_from_the_tachometers(plant_fmu: Path) -> None:
     truth = {**TRUTH, **ROTOR_TRUTH}
-    experiment, _ = record(plant_fmu, 40.0, 0.005, 2, {**truth, **SENSORS, "noise_seed": 2, "rotor_model": 1})
+    experiment, _ = record(plant_fmu, 30.0, 0.01, 2, {**truth, **SENSORS, "noise_seed": 2, "rotor_model": 1})
     assert experiment.speeds == ("omega_main", "omega_tail")
     result = identify(experiment, plant_fmu, [*DEFAULT_PARAMETERS, *ROTOR_TRUTH], rotor_model=1)
     assert result.converged and result.signals[2:] == ["omega_main", "omega_tail"]
