@@ -21,7 +21,7 @@ from ..scenario import SCENARIO_DIR, Scenario, load_scenario, load_start_values,
 from ..scenario_check import check_scenario
 from .excitation import MIN_DURATION, SAFE
 from .experiment import MAX_PERIOD, MIN_PERIOD, read_experiment, write_csv_atomically, write_experiment
-from .fit import DEFAULT_PARAMETERS, FIT_SPACING, identify
+from .fit import DEFAULT_PARAMETERS, FIT_SPACING, MAX_EVALUATIONS, identify
 from .plant_run import plant_fmu_path
 from .report import IDENTIFIED, NOT_CONVERGED, write_outputs
 from .synthetic import record
@@ -29,7 +29,6 @@ from .synthetic import record
 PLANT = "plant"
 DEFAULT_EXPERIMENT_DIR = Path("results") / "experiment-ident"
 DEFAULT_IDENTIFY_DIR = Path("results") / "identify"
-MAX_EVALUATIONS = 50
 
 
 def plant_start_values(reference: str | None, fmu: Path) -> dict[str, Any]:
@@ -43,7 +42,7 @@ def plant_start_values(reference: str | None, fmu: Path) -> dict[str, Any]:
         raise ConfigError(f"{path.name}: has no [start_values.{PLANT}] table")
     values = dict(tables[PLANT])
     variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
-    check_scenario(Scenario(path.stem, "", 1.0, start_values={PLANT: values}), {PLANT: variables})
+    check_scenario(Scenario(path.name, "", 1.0, start_values={PLANT: values}), {PLANT: variables})
     return values
 
 

@@ -44,11 +44,14 @@ REST_WINDOW = 1.0
 ANGLE_SIGNALS = {"phi_m": "phi", "psi_m": "psi"}
 """Measured signal: the plant output it is compared with (true angles, the model's encoders being ideal)."""
 TYPICAL = {"rad": 0.1, "rad/s": 0.1}
-"""Scale of a parameter whose initial value is 0, by unit (else 1)."""
+"""The least scale of an angle or a rate (an initial angle near 0 moves by milliradians, not by its own size);
+a parameter of another unit is scaled by its initial value, or by 1 where that is 0."""
 DIFFERENCE_STEP = 1e-6
 """Forward-difference step in the scaled parameters (relative to the scale)."""
 CORRELATION_LIMIT = 0.95
 """A pair correlated beyond this is poorly separated by the experiment."""
+MAX_EVALUATIONS = 50
+"""The solver's evaluations at most (its Jacobians not counted): the target fits need 6 to 8."""
 FAILED_RESIDUAL = 1e3
 """Residual of every point for trial values the plant refuses: far worse than any fit, so the step is refused."""
 
@@ -99,6 +102,7 @@ class FitResult:
 
     @property
     def standard_errors(self) -> np.ndarray:
+        """Infinite for a parameter the data do not determine."""
         return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
 
     @property
@@ -109,10 +113,11 @@ class FitResult:
 
     @property
     def correlation(self) -> np.ndarray:
+        """NaN for a parameter the data do not determine."""
         se = self.standard_errors
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = self.covariance / np.outer(se, se)
-        return np.where(np.isfinite(corr), corr, 0.0)
+        return np.where(np.isfinite(corr), corr, np.nan)
 
     def rms(self, simulated: np.ndarray | None = None) -> dict[str, float]:
         """RMS of simulated - measured per signal, in the signal's unit (at the estimate by default)."""
@@ -156,7 +161,7 @@ def fit_parameters(names: list[str], variables: Mapping[str, Any],
         if not (math.isfinite(initial) and low <= initial <= high):
             raise FitError(f"--params: {name} starts at {initial!r}, outside its bounds [{low}, {high}]")
         unit = variable.unit or ""
-        scale = abs(initial) if initial != 0.0 else TYPICAL.get(unit, 1.0)
+        scale = max(abs(initial), TYPICAL.get(unit, 0.0)) or 1.0
         found.append(FitParameter(name, initial, low, high, unit, scale))
     return found
 
@@ -263,6 +268,9 @@ class _Problem:
             results[i] = future.result()
         columns = []
         for i, (step, result) in enumerate(zip(steps, results, strict=True)):
+            if isinstance(result, str):  # the plant refuses the step: the other side, if it can
+                trials[i][i] = theta[i] - step
+                step, result = -step, self.simulate(trials[i])
             if isinstance(result, str):
                 raise FitError(f"the plant refuses {self.parameters[i].name} = "
                                f"{trials[i][i] * self.parameters[i].scale!r} near the estimate: {result}")
@@ -270,9 +278,23 @@ class _Problem:
         return np.column_stack(columns)
 
 
+def covariance_of(J: np.ndarray, s2: float) -> np.ndarray:
+    """s2 (J^T J)^-1 in the scaled parameters, from the singular values of J; a parameter in a direction the data
+    do not determine (a singular value below 1e-12 of the largest) gets an infinite variance and no covariances."""
+    _, singular, vt = np.linalg.svd(J, full_matrices=False)
+    null = singular <= singular[0] * 1e-12 if singular.size and singular[0] > 0 else np.ones(singular.size, bool)
+    inverse = np.where(null, 0.0, 1.0 / np.where(null, 1.0, singular) ** 2)
+    covariance = s2 * (vt.T * inverse) @ vt
+    undetermined = np.any(np.abs(vt[null]) > 1e-6, axis=0) if null.any() else np.zeros(J.shape[1], bool)
+    covariance[undetermined, :] = np.nan
+    covariance[:, undetermined] = np.nan
+    covariance[undetermined, undetermined] = np.inf
+    return covariance
+
+
 def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: int = 0,
              start_values: Mapping[str, Any] | None = None, spacing: float = FIT_SPACING,
-             workers: int | None = None, max_evaluations: int = 200) -> FitResult:
+             workers: int | None = None, max_evaluations: int = MAX_EVALUATIONS) -> FitResult:
     """Fit the plant parameters ``names`` to ``experiment`` through the plant FMU ``fmu``; ``start_values``
     are the plant's other settings and the initial values (else the FMU's defaults)."""
     started = time.perf_counter()
@@ -319,7 +341,7 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
     dof = r.size - len(parameters)
     s2 = float(r @ r) / max(dof, 1)
     scale = np.array([p.scale for p in parameters])
-    covariance = s2 * np.linalg.pinv(J.T @ J) * np.outer(scale, scale)
+    covariance = covariance_of(J, s2) * np.outer(scale, scale)
     values = theta * scale
     at_bound = [p.name for p, v in zip(parameters, values, strict=True)
                 if (math.isfinite(p.low) and v <= p.low + 1e-9 * p.scale)

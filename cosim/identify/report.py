@@ -76,7 +76,8 @@ def report_text(result: FitResult, source: str, rotor_model: int, samples: int, 
     lines += ["", "## Correlation matrix", ""]
     corr = result.correlation
     lines += _table([""] + [f"`{n}`" for n in result.names],
-                    [[f"`{n}`"] + [f"{c:+.3f}" for c in corr[i]] for i, n in enumerate(result.names)])
+                    [[f"`{n}`"] + [f"{c:+.3f}" if np.isfinite(c) else "n/a" for c in corr[i]]
+                     for i, n in enumerate(result.names)])
     lines += ["", "## Fit per signal", ""]
     rms, rms0 = result.rms(), result.rms(result.initial_simulated)
     lines += _table(["signal", "unit", "noise level (estimated)", "RMS at the initial values", "RMS at the estimate"],

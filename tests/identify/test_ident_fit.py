@@ -140,3 +140,21 @@ def test_an_experiment_from_an_independent_integration_is_fitted_as_well(plant_f
     assert max(relative_errors(result, TRUTH).values()) < 0.03
     errors = np.array([value - TRUTH[name] for name, value in zip(result.names, result.values, strict=True)])
     assert np.all(np.abs(errors) < 4.0 * result.standard_errors)  # the coverage itself: over seeds, above
+
+
+def test_a_parameter_the_experiment_cannot_see_gets_an_infinite_interval_and_is_named(plant_fmu: Path) -> None:
+    experiment, _ = record(plant_fmu, 20.0, 0.01, 3, {"c_phi": TRUTH["c_phi"], **NOISELESS})
+    result = identify(experiment, plant_fmu, ["c_phi", "K_main"], workers=0)  # rotor_model = 0: no rotor speeds
+    assert result.standard_errors[1] == np.inf and np.isfinite(result.standard_errors[0])
+    assert result.values[1] == 6100.0 and abs(result.values[0] / TRUTH["c_phi"] - 1) < 1e-4
+    assert any(text.startswith("K_main: the 95 % interval") for text in result.poorly_excited())
+
+
+@pytest.mark.slow
+def test_a_start_that_is_not_at_rest_is_fitted_by_naming_the_initial_state(plant_fmu: Path) -> None:
+    truth = {**TRUTH, "phi_0": 0.05, "dphi_0": -0.1}
+    experiment, _ = record(plant_fmu, 24.0, 0.01, 3, {**truth, **SENSORS, "noise_seed": 3})
+    result = identify(experiment, plant_fmu, [*DEFAULT_PARAMETERS, "phi_0", "dphi_0"], workers=0)
+    assert result.converged
+    errors = relative_errors(result, truth)
+    assert max(errors.values()) < 0.01
