@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -219,14 +220,18 @@ class _Problem:
         """The outputs at ``theta`` (or the reason the plant refused), remembered for the last few."""
         key = theta.tobytes()
         if key not in self.cache:
-            self.evaluations += 1
-            try:
-                self.cache[key] = self.run.simulate(self.values(theta))
-            except PlantRunFailed as error:
-                self.cache[key] = str(error)
+            self.cache[key] = self.trial(theta)
             while len(self.cache) > 4:
                 self.cache.pop(next(iter(self.cache)))
         return self.cache[key]
+
+    def trial(self, theta: np.ndarray) -> np.ndarray | str:
+        """The outputs at ``theta`` (or the reason the plant refused), simulated here and not remembered."""
+        self.evaluations += 1
+        try:
+            return self.run.simulate(self.values(theta))
+        except PlantRunFailed as error:
+            return str(error)
 
     def fun(self, theta: np.ndarray) -> np.ndarray:
         r = self.residuals_of(self.simulate(theta))
@@ -259,13 +264,14 @@ class _Problem:
                 self.evaluations += 1
         for i in range(len(trials)):
             if i not in futures:
-                self.evaluations += 1
-                try:
-                    results[i] = self.run.simulate(self.values(trials[i]))
-                except PlantRunFailed as error:
-                    results[i] = str(error)
+                results[i] = self.trial(trials[i])
         for i, future in futures.items():
-            results[i] = future.result()
+            try:
+                results[i] = future.result()
+            except BrokenProcessPool:  # a worker died: the rest of the fit runs here
+                self.pool = None
+                self.evaluations -= 1
+                results[i] = self.trial(trials[i])
         columns = []
         for i, (step, result) in enumerate(zip(steps, results, strict=True)):
             if isinstance(result, str):  # the plant refuses the step: the other side, if it can
