@@ -74,7 +74,8 @@ def cmd_experiment_ident(args: argparse.Namespace) -> int:
           f"{duration:g} s{'' if scale == 1.0 else f', steps and pulses at {scale:.2f} of their size'})")
     print("safe ranges kept: " + ", ".join(f"{name} {r}" for name, r in SAFE.items()))
     print(f"the plant's response: {out / 'experiment.csv'}")
-    print(f"identify with: tras-cosim identify {shlex.quote(str(out / 'experiment.csv'))}")
+    rotors = " --rotor-model 1" if values.get("rotor_model") == 1 else ""
+    print(f"identify with: tras-cosim identify {shlex.quote(str(out / 'experiment.csv'))}{rotors}")
     return 0
 
 

@@ -10,7 +10,7 @@ that the residuals are about 1 at the truth.
 Parameters are fitted as multiples of a scale (their initial value, or a typical size where that is 0), within
 the bounds the modelDescription declares. The Jacobian is by forward differences, its columns simulated in
 parallel (:mod:`cosim.identify.pool`). The covariance is s^2 (J^T J)^-1 at the estimate, s^2 the residual
-variance; intervals are Student-t 95 % intervals.
+variance, with each signal's own s^2 (:func:`covariance_of`); intervals are Student-t 95 % intervals.
 """
 
 from __future__ import annotations
@@ -51,6 +51,13 @@ DIFFERENCE_STEP = 1e-6
 """Forward-difference step in the scaled parameters (relative to the scale)."""
 CORRELATION_LIMIT = 0.95
 """A pair correlated beyond this is poorly separated by the experiment."""
+REWEIGHT_RATIO = 2.0
+"""When the signals' residual RMS at the first estimate differ from their noise levels by ratios that differ
+more than this (a model that fits one signal worse than its noise, a filtered tachometer whose noise the
+recording hides), the fit starts again from that estimate with each signal weighted by its RMS: the maximum
+likelihood estimate for unknown noise levels per signal."""
+MIN_REWEIGHT = 1e-2
+"""A reweighted signal's sigma is at least this share of its noise level (a noiseless tachometer's RMS is ~0)."""
 MAX_EVALUATIONS = 50
 """The solver's evaluations at most (its Jacobians not counted): the target fits need 6 to 8."""
 FAILED_RESIDUAL = 1e3
@@ -80,7 +87,8 @@ class FitResult:
     parameters: list[FitParameter]
     values: np.ndarray
     covariance: np.ndarray
-    residual_variance: float
+    residual_variance: dict[str, float]
+    """Per signal, the variance of its weighted residuals (about 1 where its weight is its noise level)."""
     dof: int
     converged: bool
     message: str
@@ -284,18 +292,30 @@ class _Problem:
         return np.column_stack(columns)
 
 
-def covariance_of(J: np.ndarray, s2: float) -> np.ndarray:
-    """s2 (J^T J)^-1 in the scaled parameters, from the singular values of J; a parameter in a direction the data
-    do not determine (a singular value below 1e-12 of the largest) gets an infinite variance and no covariances."""
+def covariance_of(J: np.ndarray, r: np.ndarray, signals: int) -> tuple[np.ndarray, np.ndarray]:
+    """The covariance of the scaled parameters, and each signal's residual variance s_j^2.
+
+    ``J`` and ``r`` hold ``signals`` blocks of rows, one per signal. With A = J^T J and each signal's block J_j,
+    the covariance is A^-1 (sum_j s_j^2 J_j^T J_j) A^-1: s^2 A^-1 when every signal has the same residual
+    variance s^2, and right as well when the weights are off by a factor of each signal's own. A^-1 comes from the
+    singular values of J: a parameter in a direction the data do not determine (a singular value below 1e-12 of
+    the largest) gets an infinite variance and no covariances."""
+    rows, p = J.shape
+    per_signal = rows // signals
+    dof = max(per_signal - p / signals, 1.0)
+    variances = np.array([float(r[j * per_signal:(j + 1) * per_signal] @ r[j * per_signal:(j + 1) * per_signal]) / dof
+                          for j in range(signals)])
     _, singular, vt = np.linalg.svd(J, full_matrices=False)
     null = singular <= singular[0] * 1e-12 if singular.size and singular[0] > 0 else np.ones(singular.size, bool)
-    inverse = np.where(null, 0.0, 1.0 / np.where(null, 1.0, singular) ** 2)
-    covariance = s2 * (vt.T * inverse) @ vt
-    undetermined = np.any(np.abs(vt[null]) > 1e-6, axis=0) if null.any() else np.zeros(J.shape[1], bool)
+    inverse = (vt.T * np.where(null, 0.0, 1.0 / np.where(null, 1.0, singular) ** 2)) @ vt
+    middle = sum(variances[j] * J[j * per_signal:(j + 1) * per_signal].T @ J[j * per_signal:(j + 1) * per_signal]
+                 for j in range(signals))
+    covariance = inverse @ middle @ inverse
+    undetermined = np.any(np.abs(vt[null]) > 1e-6, axis=0) if null.any() else np.zeros(p, bool)
     covariance[undetermined, :] = np.nan
     covariance[:, undetermined] = np.nan
     covariance[undetermined, undetermined] = np.inf
-    return covariance
+    return covariance, variances
 
 
 def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: int = 0,
@@ -329,35 +349,47 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
             raise FitError(f"the plant refuses the initial values: {initial_simulated}")
         lower = np.array([p.low / p.scale for p in parameters])
         upper = np.array([p.high / p.scale for p in parameters])
-        solution = optimize.least_squares(problem.fun, theta0, jac=problem.jac, bounds=(lower, upper),
-                                          method="trf", x_scale=1.0, max_nfev=max_evaluations,
-                                          ftol=1e-10, xtol=1e-10, gtol=1e-10)
-        theta = solution.x
-        if problem.best is not None and problem.best[0] < 2.0 * solution.cost * (1 - 1e-12):
-            theta = problem.best[1]  # a best point the solver did not return (a non-converged fit)
+        theta, notes = theta0, []
+        for attempt in range(2):
+            problem.best = None
+            solution = optimize.least_squares(problem.fun, theta, jac=problem.jac, bounds=(lower, upper),
+                                              method="trf", x_scale=1.0, max_nfev=max_evaluations,
+                                              ftol=1e-10, xtol=1e-10, gtol=1e-10)
+            theta = solution.x
+            if problem.best is not None and problem.best[0] < 2.0 * solution.cost * (1 - 1e-12):
+                theta = problem.best[1]  # a best point the solver did not return (a non-converged fit)
+            simulated = problem.simulate(theta)
+            if isinstance(simulated, str):
+                raise FitError(f"the plant refuses the estimate: {simulated}")
+            rms = np.sqrt(np.mean((simulated - measured) ** 2, axis=0))
+            ratio = rms / problem.sigma
+            if attempt or solution.status <= 0 or not ratio.max() > REWEIGHT_RATIO * ratio.min():
+                break
+            notes.append("the signals were weighted again by their RMS at the first estimate, whose ratios to "
+                         "the recording's noise levels differed more than " + f"{REWEIGHT_RATIO:g}-fold ("
+                         + ", ".join(f"{name} {q:.3g}" for name, q in zip(signals, ratio, strict=True)) + ")")
+            problem.sigma = np.maximum(rms, MIN_REWEIGHT * problem.sigma)
         J = solution.jac if np.array_equal(theta, solution.x) else problem.jac(theta)
-        simulated = problem.simulate(theta)
-        if isinstance(simulated, str):
-            raise FitError(f"the plant refuses the estimate: {simulated}")
         r = problem.residuals_of(simulated)
+        sigma = problem.sigma
     finally:
         if pool is not None:
             pool.close()
         run.close()
     dof = r.size - len(parameters)
-    s2 = float(r @ r) / max(dof, 1)
     scale = np.array([p.scale for p in parameters])
-    covariance = covariance_of(J, s2) * np.outer(scale, scale)
+    covariance, variances = covariance_of(J, r, len(signals))
+    covariance *= np.outer(scale, scale)
     values = theta * scale
     at_bound = [p.name for p, v in zip(parameters, values, strict=True)
                 if (math.isfinite(p.low) and v <= p.low + 1e-9 * p.scale)
                 or (math.isfinite(p.high) and v >= p.high - 1e-9 * p.scale)]
-    notes = []
     if rotor_model == 0 and experiment.speeds:
         notes.append("the recorded rotor speeds are not compared: with rotor_model = 0 the plant has no speed "
                      "dynamics (use --rotor-model 1)")
     return FitResult(
-        parameters=parameters, values=values, covariance=covariance, residual_variance=s2, dof=dof,
+        parameters=parameters, values=values, covariance=covariance,
+        residual_variance=dict(zip(signals, map(float, variances), strict=True)), dof=dof,
         converged=solution.status > 0, message=solution.message, evaluations=problem.evaluations,
         jacobians=problem.jacobians, seconds=time.perf_counter() - started, signals=signals,
         sigma=dict(zip(signals, map(float, sigma), strict=True)), points=points, measured=measured,

@@ -61,8 +61,10 @@ def report_text(result: FitResult, source: str, rotor_model: int, samples: int, 
              "and wherever it changes)",
              f"- model: the plant FMU with rotor_model = {rotor_model}, ideal encoders, from rest at phi_0 = "
              f"{result.start_values['phi_0']:.6g} rad, psi_0 = {result.start_values['psi_0']:.6g} rad",
-             f"- residual variance of the weighted residuals: {result.residual_variance:.4g} "
-             f"({result.dof} degrees of freedom; near 1 when each signal's noise level is right and the model fits)",
+             "- variance of the weighted residuals: "
+             + ", ".join(f"{name} {v:.4g}" for name, v in result.residual_variance.items())
+             + f" ({result.dof} degrees of freedom in all; near 1 where a signal's sigma is its noise level and the "
+             "model fits)",
              ""]
     lines += [f"- note: {note}" for note in result.notes] + ([""] if result.notes else [])
     lines += ["## Estimates", ""]
@@ -80,7 +82,7 @@ def report_text(result: FitResult, source: str, rotor_model: int, samples: int, 
                      for i, n in enumerate(result.names)])
     lines += ["", "## Fit per signal", ""]
     rms, rms0 = result.rms(), result.rms(result.initial_simulated)
-    lines += _table(["signal", "unit", "noise level (estimated)", "RMS at the initial values", "RMS at the estimate"],
+    lines += _table(["signal", "unit", "sigma of its weight", "RMS at the initial values", "RMS at the estimate"],
                     [[LABELS[s], UNITS[s], f"{result.sigma[s]:.3g}", f"{rms0[s]:.3g}", f"{rms[s]:.3g}"]
                      for s in result.signals])
     poor = result.poorly_excited()
