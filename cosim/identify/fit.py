@@ -10,7 +10,8 @@ that the residuals are about 1 at the truth.
 Parameters are fitted as multiples of a scale (their initial value, or a typical size where that is 0), within
 the bounds the modelDescription declares. The Jacobian is by forward differences, its columns simulated in
 parallel (:mod:`cosim.identify.pool`). The covariance is s^2 (J^T J)^-1 at the estimate, s^2 the residual
-variance, with each signal's own s^2 (:func:`covariance_of`); intervals are Student-t 95 % intervals.
+variance, with each signal's own s^2 (:func:`cosim.identify.statistics.covariance_of`); the intervals are
+Student-t 95 % intervals.
 """
 
 from __future__ import annotations
@@ -24,12 +25,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 from ..scenario_check import closest
 from .experiment import ANGLES, Experiment, ExperimentError
 from .plant_run import PlantRun, PlantRunFailed, fit_points
 from .pool import SimulationPool, pool_workers
+from .statistics import FitParameter, FitResult, covariance_of
 
 DEFAULT_PARAMETERS = ("c_phi", "c_psi", "k_phi")
 """The paper's Table 1."""
@@ -49,8 +51,6 @@ TYPICAL = {"rad": 0.1, "rad/s": 0.1}
 a parameter of another unit is scaled by its initial value, or by 1 where that is 0."""
 DIFFERENCE_STEP = 1e-6
 """Forward-difference step in the scaled parameters (relative to the scale)."""
-CORRELATION_LIMIT = 0.95
-"""A pair correlated beyond this is poorly separated by the experiment."""
 REWEIGHT_RATIO = 2.0
 """When the signals' residual RMS at the first estimate differ from their noise levels by ratios that differ
 more than this (a model that fits one signal worse than its noise, a filtered tachometer whose noise the
@@ -66,88 +66,6 @@ FAILED_RESIDUAL = 1e3
 
 class FitError(ExperimentError):
     """A fit that cannot be set up: a parameter the plant does not have, initial values it refuses, ..."""
-
-
-@dataclass(frozen=True)
-class FitParameter:
-    """One fitted plant parameter: its initial value, bounds and unit from the modelDescription."""
-
-    name: str
-    initial: float
-    low: float
-    high: float
-    unit: str
-    scale: float
-
-
-@dataclass
-class FitResult:
-    """What a fit found; ``values`` are the estimates, ``covariance`` in the parameters' units."""
-
-    parameters: list[FitParameter]
-    values: np.ndarray
-    covariance: np.ndarray
-    residual_variance: dict[str, float]
-    """Per signal, the variance of its weighted residuals (about 1 where its weight is its noise level)."""
-    dof: int
-    converged: bool
-    message: str
-    evaluations: int
-    jacobians: int
-    seconds: float
-    signals: list[str]
-    sigma: dict[str, float]
-    points: np.ndarray
-    measured: np.ndarray
-    simulated: np.ndarray
-    initial_simulated: np.ndarray
-    start_values: dict[str, Any]
-    at_bound: list[str] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-    @property
-    def names(self) -> list[str]:
-        return [p.name for p in self.parameters]
-
-    @property
-    def standard_errors(self) -> np.ndarray:
-        """Infinite for a parameter the data do not determine."""
-        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
-
-    @property
-    def intervals(self) -> np.ndarray:
-        """parameters x 2: the 95 % intervals."""
-        half = stats.t.ppf(0.975, max(self.dof, 1)) * self.standard_errors
-        return np.column_stack([self.values - half, self.values + half])
-
-    @property
-    def correlation(self) -> np.ndarray:
-        """NaN for a parameter the data do not determine."""
-        se = self.standard_errors
-        with np.errstate(invalid="ignore", divide="ignore"):
-            corr = self.covariance / np.outer(se, se)
-        return np.where(np.isfinite(corr), corr, np.nan)
-
-    def rms(self, simulated: np.ndarray | None = None) -> dict[str, float]:
-        """RMS of simulated - measured per signal, in the signal's unit (at the estimate by default)."""
-        simulated = self.simulated if simulated is None else simulated
-        return {name: float(np.sqrt(np.mean((simulated[:, j] - self.measured[:, j]) ** 2)))
-                for j, name in enumerate(self.signals)}
-
-    def poorly_excited(self) -> list[str]:
-        """One text per parameter the experiment does not pin down: a correlation beyond
-        :data:`CORRELATION_LIMIT` or an interval wider than the estimate."""
-        found = []
-        corr, intervals = self.correlation, self.intervals
-        for i, name in enumerate(self.names):
-            partners = [f"{other} ({corr[i, j]:+.3f})" for j, other in enumerate(self.names)
-                        if j != i and abs(corr[i, j]) > CORRELATION_LIMIT]
-            if partners:
-                found.append(f"{name}: correlated with {', '.join(partners)}")
-            width = intervals[i, 1] - intervals[i, 0]
-            if not width <= abs(self.values[i]):
-                found.append(f"{name}: the 95 % interval ({width:.3g} wide) is wider than the estimate")
-        return found
 
 
 def fit_parameters(names: list[str], variables: Mapping[str, Any],
@@ -290,32 +208,6 @@ class _Problem:
                                f"{trials[i][i] * self.parameters[i].scale!r} near the estimate: {result}")
             columns.append((self.residuals_of(result) - base) / step)
         return np.column_stack(columns)
-
-
-def covariance_of(J: np.ndarray, r: np.ndarray, signals: int) -> tuple[np.ndarray, np.ndarray]:
-    """The covariance of the scaled parameters, and each signal's residual variance s_j^2.
-
-    ``J`` and ``r`` hold ``signals`` blocks of rows, one per signal. With A = J^T J and each signal's block J_j,
-    the covariance is A^-1 (sum_j s_j^2 J_j^T J_j) A^-1: s^2 A^-1 when every signal has the same residual
-    variance s^2, and right as well when the weights are off by a factor of each signal's own. A^-1 comes from the
-    singular values of J: a parameter in a direction the data do not determine (a singular value below 1e-12 of
-    the largest) gets an infinite variance and no covariances."""
-    rows, p = J.shape
-    per_signal = rows // signals
-    dof = max(per_signal - p / signals, 1.0)
-    variances = np.array([float(r[j * per_signal:(j + 1) * per_signal] @ r[j * per_signal:(j + 1) * per_signal]) / dof
-                          for j in range(signals)])
-    _, singular, vt = np.linalg.svd(J, full_matrices=False)
-    null = singular <= singular[0] * 1e-12 if singular.size and singular[0] > 0 else np.ones(singular.size, bool)
-    inverse = (vt.T * np.where(null, 0.0, 1.0 / np.where(null, 1.0, singular) ** 2)) @ vt
-    middle = sum(variances[j] * J[j * per_signal:(j + 1) * per_signal].T @ J[j * per_signal:(j + 1) * per_signal]
-                 for j in range(signals))
-    covariance = inverse @ middle @ inverse
-    undetermined = np.any(np.abs(vt[null]) > 1e-6, axis=0) if null.any() else np.zeros(p, bool)
-    covariance[undetermined, :] = np.nan
-    covariance[:, undetermined] = np.nan
-    covariance[undetermined, undetermined] = np.inf
-    return covariance, variances
 
 
 def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: int = 0,

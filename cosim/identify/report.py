@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 
 from ..sweep.scenario_toml import _key, _value  # noqa: E402
 from .files import write_atomically  # noqa: E402
-from .fit import CORRELATION_LIMIT, FitResult  # noqa: E402
+from .statistics import CORRELATION_LIMIT, FitResult  # noqa: E402
 
 IDENTIFIED = "identified.toml"
 REPORT = "report.md"
