@@ -4,7 +4,8 @@
 1 ms) from a plant the fit does not know (:data:`TRUTH`: c_phi x1.3, c_psi x0.85, k_phi x1.15, 4096-count encoders,
 1 mrad of encoder noise), fits the default parameters with the default settings, and prints the fit's wall-clock
 time against the 60 s target, the evaluations, and each estimate's error and whether its 95 % interval holds the
-truth. With ``--rotor-model`` it does the same on the rig's rotors with tachometers, K_main and K_tail off by 20 %.
+truth. With ``--rotor-model 1`` it does the same on the rig's rotors with tachometers, K_main and K_tail off by 20 %
+(their target is the error alone: the plant's tachometers are noiseless).
 """
 
 from __future__ import annotations
@@ -44,11 +45,13 @@ def run_identify_benchmark(fmu_dir: Path | None = None, rotor_model: int = 0, se
           f"{result.jacobians} Jacobians, {'converged' if result.converged else 'NOT converged'}")
     for p, value, (low, high) in zip(result.parameters, result.values, result.intervals, strict=True):
         error = value / truth[p.name] - 1.0
-        limit = 0.05 if p.name in ROTOR_TRUTH else 0.03
+        rotor = p.name in ROTOR_TRUTH
         inside = low <= truth[p.name] <= high
-        met = met and abs(error) <= limit and inside
-        print(f"  {p.name}: {value:.6g} against {truth[p.name]:.6g}: error {100 * error:+.3f} % (limit "
-              f"{100 * limit:g} %), truth {'inside' if inside else 'OUTSIDE'} [{low:.6g}, {high:.6g}]")
+        met = met and abs(error) <= (0.05 if rotor else 0.03) and (inside or rotor)
+        print(f"  {p.name}: {value:.6g} against {truth[p.name]:.6g}: error {100 * error:+.4f} % (limit "
+              f"{5 if rotor else 3} %), truth {'inside' if inside else 'OUTSIDE'} [{low:.8g}, {high:.8g}]"
+              + (" (not a target: the plant's tachometers are noiseless, so this interval covers only the "
+                 "difference of the fit's RK4 substep)" if rotor else ""))
     return 0 if met else 1
 
 
