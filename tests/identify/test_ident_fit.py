@@ -158,3 +158,15 @@ def test_a_start_that_is_not_at_rest_is_fitted_by_naming_the_initial_state(plant
     assert result.converged
     errors = relative_errors(result, truth)
     assert max(errors.values()) < 0.01
+
+
+def test_an_excitation_that_would_leave_the_safe_ranges_is_refused_and_nothing_written(
+        tmp_path: Path, plant_fmu: Path, capsys: pytest.CaptureFixture) -> None:
+    loose = tmp_path / "loose.toml"
+    loose.write_text("[start_values.plant]\nthrust_scale_tail = 30.0\n")  # a tail rotor 30 times stronger
+    out = tmp_path / "exp"
+    assert main(["experiment", "ident", "--out", str(out), "--duration", "20", "--sample-period", "0.01",
+                 "--start-values", str(loose), "--fmu-dir", str(plant_fmu.parent)]) == 1
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "the excitation leaves the safe ranges" in error and "phi reaches" in error
+    assert not out.exists()
