@@ -13,6 +13,7 @@ import re
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 from .common.errors import ConfigError
 from .common.paths import BUILD_HELP, LOOKUP_HELP
@@ -56,9 +57,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.report import write_report
     from .run.master import run_scenario
-    from .system.scenario import load_scenario
+    from .system.scenario import load_scenario, with_start_values_from
 
     scenario = load_scenario(args.scenario)
+    for path in args.start_values or []:
+        scenario = with_start_values_from(scenario, str(path), Path.cwd(), "--start-values")
     if args.coupling:
         from dataclasses import replace
         scenario = replace(scenario, coupling=args.coupling)
@@ -89,6 +92,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.identify:
+        from .bench.identify import run_identify_benchmark
+
+        return run_identify_benchmark(args.fmu_dir, args.rotor_model, args.seed)
     if args.sweep:
         from .bench.sweep import run_sweep_benchmark
 
@@ -116,6 +123,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"summary: {outcome.summary}")
     print(f"replay any run alone, e.g. run 0: {replay_command(outcome.out_dir, 0, args.fmu_dir)}")
     return 0
+
+
+def cmd_experiment_ident(args: argparse.Namespace) -> int:
+    from .identify.commands import experiment_ident
+
+    return experiment_ident(args.out, args.start_values, args.duration, args.sample_period, args.seed, args.fmu_dir)
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    from .identify.commands import identify_experiment
+
+    return identify_experiment(args.experiment, args.params, args.rotor_model, args.out, args.start_values,
+                               args.spacing, args.workers, args.max_evaluations, args.fmu_dir)
 
 
 def cmd_env(args: argparse.Namespace) -> int:
@@ -216,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, help="results folder (default: results/NAME)")
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling order (default: the scenario's)")
+    p.add_argument("--start-values", type=Path, action="append", metavar="FILE",
+                   help="start values over the scenario's, from a file of [start_values.*] tables such as "
+                        "identify's identified.toml (repeatable, later files win)")
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("--no-report", action="store_true",
                    help="results only: no report.md and figures (write them later with 'tras-cosim report DIR')")
@@ -235,6 +258,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")
+    p.add_argument("--identify", action="store_true",
+                   help="the default fit of a 60 s experiment instead: its time and recovery errors")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP + "; with --identify")
+    p.add_argument("--rotor-model", type=int, choices=(0, 1), default=0,
+                   help="with --identify: the plant's rotor model; 1 fits K_main and K_tail too (default 0)")
+    p.add_argument("--seed", type=int, default=1, help="with --identify: the experiment's seed (default 1)")
     p.set_defaults(handler=cmd_bench)
 
     p = sub.add_parser("sweep", help="a robustness campaign (built-in name or TOML path), resumable")
@@ -264,7 +293,56 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repository root (default: cross-check/ in the build folder, see 'build --help')")
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.set_defaults(handler=cmd_crosscheck)
+
+    _add_identification_parsers(sub)
     return parser
+
+
+def _add_identification_parsers(sub: Any) -> None:
+    """``experiment ident`` and ``identify``."""
+    from .identify.commands import DEFAULT_EXPERIMENT_DIR
+    from .identify.excitation import SAFE
+    from .identify.fit import DEFAULT_PARAMETERS, FIT_SPACING, MAX_EVALUATIONS
+    from .identify.report import NOT_CONVERGED
+
+    p = sub.add_parser("experiment", help="design and simulate an identification experiment ('experiment ident')")
+    kinds = p.add_subparsers(dest="kind", metavar="KIND", required=True)
+    q = kinds.add_parser("ident", help="the excitation to play on a rig, and the plant FMU's response to it",
+                         description="Write DIR/excitation.csv (time,u_main,u_tail: the PWM profile to play on the "
+                                     "rig) and DIR/experiment.csv (the plant FMU's response, in the experiment "
+                                     "format). Safe ranges kept: " + ", ".join(f"{n} {r}" for n, r in SAFE.items()))
+    q.add_argument("--out", type=Path, default=DEFAULT_EXPERIMENT_DIR,
+                   help=f"folder (default: {DEFAULT_EXPERIMENT_DIR})")
+    q.add_argument("--start-values", default=None, metavar="SCENARIO",
+                   help="the plant's start values: a scenario (built-in name or file) or an identified.toml")
+    q.add_argument("--duration", type=float, default=60.0, help="s (default 60)")
+    q.add_argument("--sample-period", type=float, default=0.001, help="s, 0.001 to 0.02 (default 0.001)")
+    q.add_argument("--seed", type=int, default=1, help="seed of the steps' and pulses' levels and times (default 1)")
+    q.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
+    q.set_defaults(handler=cmd_experiment_ident)
+
+    p = sub.add_parser("identify", help="fit plant parameters to an experiment through the plant FMU",
+                       description="Output-error least squares through the plant FMU: writes identified.toml, "
+                                   "report.md and the figures into --out.")
+    p.add_argument("experiment", metavar="EXPERIMENT.csv", help="the recording, in the experiment format (README)")
+    p.add_argument("--params", default=",".join(DEFAULT_PARAMETERS),
+                   help="Real parameters of the plant to fit, separated by commas "
+                        f"(default {','.join(DEFAULT_PARAMETERS)})")
+    p.add_argument("--rotor-model", type=int, choices=(0, 1), default=None,
+                   help="the plant's rotor model; with 1 the recorded rotor speeds are fitted too (default: the "
+                        "start values', else 0)")
+    p.add_argument("--out", type=Path, default=None, help="folder (default: results/identify/EXPERIMENT)")
+    p.add_argument("--start-values", default=None, metavar="SCENARIO",
+                   help="the plant's other settings and initial values: a scenario or an identified.toml")
+    p.add_argument("--spacing", type=float, default=FIT_SPACING,
+                   help="s between compared samples where the PWM holds; 0 compares every sample "
+                        f"(default {FIT_SPACING})")
+    p.add_argument("--workers", type=int, default=None, help="worker processes for the Jacobian (default: the cores)")
+    p.add_argument("--max-evaluations", type=int, default=MAX_EVALUATIONS,
+                   help="the solver's evaluations at most, its Jacobians not counted; a fit that needs more is "
+                        f"written, marked {NOT_CONVERGED} (default {MAX_EVALUATIONS})")
+    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
+    p.set_defaults(handler=cmd_identify)
 
 
 def main(argv: list[str] | None = None) -> int:

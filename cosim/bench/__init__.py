@@ -1,2 +1,3 @@
-"""The benchmarks: the closed loop against a floor of trivial FMUs and in other tools (:mod:`.closed_loop`), and
-campaign throughput (:mod:`.sweep`). Each reports ratios measured side by side in one run."""
+"""The benchmarks: the closed loop against a floor of trivial FMUs and in other tools (:mod:`.closed_loop`),
+campaign throughput (:mod:`.sweep`), the identification's default fit (:mod:`.identify`). Each reports ratios
+measured side by side in one run, or a time against its target."""
