@@ -14,7 +14,9 @@ import shlex
 import sys
 from pathlib import Path
 
+from .compile.mypyc_build import CompileError
 from .config_errors import ConfigError
+from .front_build import FrontBuildError
 from .master import CosimError, RunInterrupted
 from .paths import BUILD_HELP, LOOKUP_HELP
 
@@ -28,7 +30,7 @@ def cmd_build(args: argparse.Namespace) -> int:
     from .paths import artifacts_dir, build_dir
 
     dest = (args.dest or build_dir()).resolve()
-    for path in build_all(dest):
+    for path in build_all(dest, compiled=not args.no_compile):
         print(f"built {path}")
     if dest != artifacts_dir().resolve():
         print(f"the other commands read the FMUs in {artifacts_dir()} by default; to use these instead: "
@@ -202,6 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description=f"Build both FMUs and TrasClosedLoop.ssp from the sources into --dest, by "
                                    f"default into {BUILD_HELP}.")
     p.add_argument("--dest", type=Path, default=None, help="output folder (default: see above)")
+    p.add_argument("--no-compile", action="store_true",
+                   help="leave the model cores as Python source (default: compiled with mypyc beside their source)")
     p.set_defaults(handler=cmd_build)
 
     p = sub.add_parser("run", help="run a scenario, then write its report and figures")
@@ -267,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     except RunInterrupted as error:
         print(f"tras-cosim: {error}", file=sys.stderr)
         return 130
-    except (ConfigError, CosimError) as error:
+    except (ConfigError, CosimError, CompileError, FrontBuildError) as error:
         print(f"tras-cosim: error: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

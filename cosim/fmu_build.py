@@ -7,7 +7,8 @@ sources give byte-identical FMUs.
 
 Each FMU's ``resources`` holds its entry script (a module name unique to the FMU), ``private_import.py``
 and its own copy of the packages it needs; the entry script imports them privately, so two FMUs in one
-interpreter never share a module (see ``cosim/fmu_entry/private_import.py``).
+interpreter never share a module (see ``cosim/fmu_entry/private_import.py``). Unless built with
+``compiled=False``, the model cores are compiled beside their sources (:mod:`cosim.compile.mypyc_build`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from xml.etree import ElementTree as ET
 from pythonfmu import FmuBuilder
 
 from .archive import read_zip, reproducible_zip
+from .compile.mypyc_build import cache_dir, compile_cores, group_name
 from .front_build import add_front
 from .paths import CONTROLLER_FMU_NAME, PLANT_FMU_NAME, build_dir
 from .units import UNIT_EXPONENTS
@@ -56,22 +58,25 @@ CONTROLLER = FmuRecipe(CONTROLLER_FMU_NAME, "tras_controller_fmu.py", ("fmu_plan
 RECIPES = (PLANT, CONTROLLER)
 
 
-def build_all(dest: Path | None = None) -> list[Path]:
+def build_all(dest: Path | None = None, compiled: bool = True) -> list[Path]:
     """Build both FMUs into ``dest`` (default: :func:`cosim.paths.build_dir`, never the installed package),
-    then the closed loop's SSP archive from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths."""
+    then the closed loop's SSP archive from them (:mod:`cosim.ssp`); return the FMUs' and the archive's paths.
+    ``compiled=False`` leaves the cores as Python source only."""
     from .ssp import write_ssp
 
     dest = build_dir() if dest is None else Path(dest)
-    fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
+    fmus = [build_fmu(recipe, dest, compiled) for recipe in RECIPES]
     return [*fmus, write_ssp(dest)]
 
 
-def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
-    """Build one FMU into the folder ``dest``."""
+def build_fmu(recipe: FmuRecipe, dest: Path, compiled: bool = True) -> Path:
+    """Build one FMU into the folder ``dest``, with its cores compiled unless ``compiled`` is False."""
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="tras_fmu_stage_") as stage_dir:
         stage = Path(stage_dir)
         script, project_files = _stage(recipe, stage)
+        if compiled:
+            project_files += compile_cores(stage, recipe.packages, group_name(recipe.entry_script), cache_dir())
         raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
         files = read_zip(raw)
     variables = recipe.slave().VARIABLES

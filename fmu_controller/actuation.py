@@ -29,6 +29,8 @@ rotor's range.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from fmu_plant.actuators import saturate
 from fmu_plant.parameters import RotorConstants
 from fmu_plant.rotor import reaction_forces
@@ -39,8 +41,9 @@ from .thrust_map import ControllerThrustMaps, InverseThrustMap
 class Actuation:
     """What both designs share: the outputs, zero PWM at the start, and their snapshot."""
 
-    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd")
-    STATE: tuple[str, ...] = ()
+    OUTPUTS: ClassVar[tuple[str, ...]] = (
+        "u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd")
+    STATE: ClassVar[tuple[str, ...]] = ()
     """Internal state beyond the outputs."""
 
     def __init__(self, maps: ControllerThrustMaps) -> None:
@@ -86,7 +89,7 @@ class SpeedLoop:
     live: its reading has moved from the one at initialisation (``initial_reading``)."""
 
     __slots__ = ("inverse", "K", "bandwidth", "model_speed", "initial_reading", "live")
-    STATE = ("model_speed", "initial_reading", "live")
+    STATE: ClassVar[tuple[str, ...]] = ("model_speed", "initial_reading", "live")
 
     def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float, initial_reading: float) -> None:
         self.inverse = inverse
@@ -119,8 +122,8 @@ class SpeedLoop:
 class RotorSpeedActuation(Actuation):
     """``rotor_model = 1``: an inner speed loop per rotor and the reaction torques compensated."""
 
-    STATE = ("samples_on",)
-    UNCONNECTED_AFTER = 1.0
+    STATE: ClassVar[tuple[str, ...]] = ("samples_on",)
+    UNCONNECTED_AFTER: ClassVar[float] = 1.0
     """s after activation: a tachometer still not live then is reported once in the log."""
 
     def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, bandwidth_main: float,

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, ClassVar, Final
 
 from fmu_plant.parameters import (
     DEFAULTS,
@@ -65,6 +65,12 @@ PAPER_PHI_MOVES = (Move(12.0, 1.0, 5.0), Move(31.0, -1.0, 7.0), Move(42.0, 0.0, 
 back home at 0.4 rad pitch."""
 PAPER_PSI_MOVES = (Move(6.0, 0.2, 4.0), Move(20.0, 0.4, 4.0), Move(50.0, 0.0, 4.0))
 """Pitch moves of the paper scenario: from rest (-0.49 rad) up to 0.2 rad, then 0.4 rad, then level."""
+
+POSITIVE_FIELDS: Final = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
+                          "cos_psi_min", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
+"""The :class:`ControllerConfig` fields that must be positive."""
+NON_NEGATIVE_FIELDS: Final = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
+"""The :class:`ControllerConfig` fields that must not be negative."""
 
 
 @dataclass(frozen=True)
@@ -111,10 +117,6 @@ class ControllerConfig:
     psi_moves: tuple[Move, ...] = PAPER_PSI_MOVES
     ranges: ReferenceRanges = DEFAULTS.ranges
 
-    POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                "cos_psi_min", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
-    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
-
     @property
     def q(self) -> tuple[float, ...]:
         """Diagonal of the EKF's process noise covariance Q, in the squared units of x_e."""
@@ -140,13 +142,13 @@ class ControllerConfig:
         """Invalid settings, each as 'name = value: reason' with the FMU parameter names."""
         found = self.parameters.problems()
         found += self.rotor_constants.problems()
-        for name in self.POSITIVE + self.NON_NEGATIVE:
+        for name in POSITIVE_FIELDS + NON_NEGATIVE_FIELDS:
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
-            elif name in self.POSITIVE and value <= 0.0:
+            elif name in POSITIVE_FIELDS and value <= 0.0:
                 found.append(f"{name} = {value!r}: must be positive")
-            elif name in self.NON_NEGATIVE and value < 0.0:
+            elif name in NON_NEGATIVE_FIELDS and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
         if self.rotor_model not in ROTOR_MODELS:
             found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
@@ -207,8 +209,9 @@ class ControllerCore:
     sliding variables s_phi, s_psi (rad/s) and the references (rad).
     """
 
-    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd", "phi_hat",
-               "dphi_hat", "psi_hat", "dpsi_hat", "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
+    OUTPUTS: ClassVar[tuple[str, ...]] = (
+        "u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd", "phi_hat", "dphi_hat",
+        "psi_hat", "dpsi_hat", "z_phi_hat", "z_psi_hat", "s_phi", "s_psi", "phi_ref", "psi_ref")
 
     def __init__(self, config: ControllerConfig, phi_m0: float, psi_m0: float, omega_main0: float = 0.0,
                  omega_tail0: float = 0.0) -> None:
@@ -243,9 +246,11 @@ class ControllerCore:
          self.z_phi_hat, self.z_psi_hat) = self.ekf.x
 
     def _publish_actuation(self) -> None:
-        actuation, values = self.actuation, self.__dict__
-        for name in actuation.OUTPUTS:
-            values[name] = getattr(actuation, name)
+        """Copy the actuation's outputs (its ``OUTPUTS``) to the controller's."""
+        actuation = self.actuation
+        self.u_main, self.u_tail = actuation.u_main, actuation.u_tail
+        self.F_phi_cmd, self.F_psi_cmd = actuation.F_phi_cmd, actuation.F_psi_cmd
+        self.omega_main_cmd, self.omega_tail_cmd = actuation.omega_main_cmd, actuation.omega_tail_cmd
 
     def sample(self, t: float, phi_m: float, psi_m: float, reference: tuple[float, ...] | None = None,
                omega_main: float = 0.0, omega_tail: float = 0.0) -> None:

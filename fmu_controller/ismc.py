@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import ClassVar
 
 from fmu_plant.tras_model import TrasModel
 
@@ -95,7 +96,7 @@ class IntegralSlidingMode:
         if not saturated_psi:
             self.integral_psi += self.sample_time * self.e_psi
 
-    STATE_FIELDS = ("integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi")
+    STATE_FIELDS: ClassVar[tuple[str, ...]] = ("integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi")
 
     def snapshot(self) -> dict[str, float | bool]:
         """Integrals, last sliding variables and errors, and whether the pi/2 warning was given."""

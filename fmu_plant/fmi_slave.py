@@ -235,6 +235,8 @@ class DeclaredSlave(Fmi2Slave):
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
     OUTPUTS: ClassVar[tuple[str, ...]] = ()
     STATE_ATTRIBUTES: ClassVar[tuple[str, ...]] = ()
+    CORES_NOTE: ClassVar[str | None] = None
+    """Set by the FMU's entry script when its compiled cores did not load: logged at each instantiation."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -245,6 +247,8 @@ class DeclaredSlave(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         self._published = [0.0] * len(self.OUTPUTS)
         super().__init__(**kwargs)
+        if self.CORES_NOTE:
+            self.log(self.CORES_NOTE, Fmi2Status.warning)
         self.core: Any = None
         self.initialized = False
         self.in_initialization = False

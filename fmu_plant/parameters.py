@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
-T = TypeVar("T")
+T = TypeVar("T", bound="FloatFields")
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 PARAMETERS_FILE = DATA_DIR / "parameters.toml"
@@ -25,6 +25,7 @@ sqrt(k/J)). Faster dynamics cannot be resolved by the shortest step, and far fas
 integrators: the FMUs refuse them at initialisation rather than return NaN."""
 
 
+@dataclass(frozen=True)
 class FloatFields:
     """A frozen dataclass of floats whose field names are FMU parameter names."""
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from .actuators import RotorActuators, ThrustActuators
 from .parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
@@ -178,24 +178,24 @@ class PlantCore:
         hh = 0.5 * h
         h6 = h / 6.0
         i, failure = 0, None
-        dynamic = stage is not None  # else the forces are a0, a1 throughout, and the states do not move
+        # Without a stage function the forces are a0, a1 throughout, and the actuator states do not move.
         F0, F1 = a0, a1
         r0 = r1 = s0 = s1 = t0 = t1 = q0 = q1 = 0.0
         try:
             for i in range(n):  # noqa: B007 - i tells when a divergence happened
                 # RK4 on [phi, dphi, psi, dpsi] and the actuator states a0 (tail), a1 (main).
-                if dynamic:
+                if stage is not None:
                     F0, F1, r0, r1 = stage(a0, a1)
                 a1_, b1 = acc(x0, x1, x2, x3, F0, F1, zp, zq)
-                if dynamic:
+                if stage is not None:
                     F0, F1, s0, s1 = stage(a0 + hh * r0, a1 + hh * r1)
                 a2, b2 = acc(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
                 v1b, v3b = x1 + hh * a1_, x3 + hh * b1
-                if dynamic:
+                if stage is not None:
                     F0, F1, t0, t1 = stage(a0 + hh * s0, a1 + hh * s1)
                 a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
                 v1c, v3c = x1 + hh * a2, x3 + hh * b2
-                if dynamic:
+                if stage is not None:
                     F0, F1, q0, q1 = stage(a0 + h * t0, a1 + h * t1)
                 a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
                 v1d, v3d = x1 + h * a3, x3 + h * b3
@@ -203,7 +203,7 @@ class PlantCore:
                 x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
                 x1 += h6 * (a1_ + 2.0 * a2 + 2.0 * a3 + a4)
                 x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                if dynamic:
+                if stage is not None:
                     a0 += h6 * (r0 + 2.0 * s0 + 2.0 * t0 + q0)
                     a1 += h6 * (r1 + 2.0 * s1 + 2.0 * t1 + q1)
         except (ArithmeticError, ValueError, IndexError) as error:  # math.cos(inf), a table lookup at nan, ...
@@ -229,9 +229,9 @@ class PlantCore:
         return f"the plant diverged in the {what} from t = {t0:.6g} s to {t1:.6g} s: {', '.join(named)}{cause}"
 
     # --- state snapshot (JSON-safe) -------------------------------------------------------------------
-    STATE_FIELDS = ("u_main", "u_tail", "tau_dist_phi", "tau_dist_psi", "phi", "dphi", "psi", "dpsi",
-                    "actuator_tail", "actuator_main", "F_phi", "F_psi", "omega_main", "omega_tail", "phi_m",
-                    "psi_m")
+    STATE_FIELDS: ClassVar[tuple[str, ...]] = (
+        "u_main", "u_tail", "tau_dist_phi", "tau_dist_psi", "phi", "dphi", "psi", "dpsi", "actuator_tail",
+        "actuator_main", "F_phi", "F_psi", "omega_main", "omega_tail", "phi_m", "psi_m")
 
     def snapshot(self) -> dict[str, Any]:
         """Everything that determines the future, the noise generator included, as JSON-safe values."""

@@ -24,35 +24,126 @@ Three quirks of pythonfmu 0.7.0 shape the entry scripts:
 - at each of those executions it releases a reference to the module's globals that it never took
   (``Py_DECREF`` of the borrowed ``PyModule_GetDict``); the scripts keep one more reference in the list
   ``_globals_refs`` per execution (8 bytes each), so the dictionary is never freed under the live module.
+
+Compiled cores (:data:`MANIFEST`) are extension modules beside their ``.py`` files, with a mypyc group
+library at the top of ``resources``: the library is owned like the packages, so each FMU and each extraction
+folder loads its own file (extension modules of different paths are different copies). Where they do not load
+(another ABI, missing, broken) the ``.py`` files run, and the class's ``CORES_NOTE`` says so in one line.
 """
 
 import hashlib
 import importlib
+import json
 import os
 import sys
+from importlib.machinery import (
+    BYTECODE_SUFFIXES,
+    EXTENSION_SUFFIXES,
+    SOURCE_SUFFIXES,
+    ExtensionFileLoader,
+    FileFinder,
+    SourceFileLoader,
+    SourcelessFileLoader,
+)
 from pathlib import Path
 from types import ModuleType
+
+MANIFEST = "compiled_cores.json"
+"""Written by the build beside compiled cores (``cosim/compile/mypyc_build.py``): their ABI tag
+(``ext_suffix``), the mypyc group library (``group``) and the compiled modules (``modules``)."""
+
+
+def read_manifest(resources: Path) -> dict | None:
+    """The compiled cores' manifest in ``resources``, or None for an FMU built without compiling."""
+    path = resources / MANIFEST
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _source_only(resources: Path):
+    """A path hook that finds only ``.py`` (and byte-code) files under ``resources``, nothing elsewhere."""
+    root = str(resources)
+
+    def hook(path: str) -> FileFinder:
+        if path == root or path.startswith(root + os.sep):
+            return FileFinder(path, (SourceFileLoader, SOURCE_SUFFIXES), (SourcelessFileLoader, BYTECODE_SUFFIXES))
+        raise ImportError("not a folder of this FMU")
+    return hook
+
+
+def _forget_finders(resources: Path) -> None:
+    root = str(resources)
+    for path in [path for path in sys.path_importer_cache if path == root or path.startswith(root + os.sep)]:
+        del sys.path_importer_cache[path]
+
+
+def _import(resources: Path, modules: tuple[str, ...], owned, sources_only: bool) -> dict[str, ModuleType]:
+    """Import ``modules`` from ``resources`` with private copies of what ``owned`` names, restore sys.modules,
+    and return every private module imported on the way, by name."""
+    saved = {name: mod for name, mod in sys.modules.items() if owned(name)}
+    for name in saved:
+        del sys.modules[name]
+    hook = _source_only(resources) if sources_only else None
+    if hook is not None:
+        sys.path_hooks.insert(0, hook)
+    _forget_finders(resources)
+    sys.path.insert(0, str(resources))
+    try:
+        for name in modules:
+            importlib.import_module(name)
+        return {name: module for name, module in sys.modules.items() if owned(name)}
+    finally:
+        sys.path.remove(str(resources))
+        if hook is not None:
+            sys.path_hooks.remove(hook)
+        _forget_finders(resources)
+        for name in [name for name in sys.modules if owned(name)]:
+            del sys.modules[name]
+        sys.modules.update(saved)
+
+
+def load_private_modules(resources: Path, modules: tuple[str, ...],
+                         packages: tuple[str, ...]) -> tuple[dict[str, ModuleType], str | None]:
+    """Import ``modules`` from ``resources`` with private copies of the top-level ``packages`` (and of the
+    compiled cores' group library); return them and the manifest's compiled modules by name, and say why, if
+    the FMU has compiled cores that did not load.
+
+    The compiled modules load where their ABI tag is this interpreter's; if they are of another ABI, missing,
+    or fail to load, the ``.py`` files beside them run instead, and the second value is one line saying so
+    (else None).
+    """
+    manifest = read_manifest(resources)
+    group = manifest["group"] if manifest else None
+
+    def owned(name: str) -> bool:
+        return name.split(".", 1)[0] in packages or name == group
+
+    try:
+        loaded = _import(resources, modules, owned, sources_only=False)
+        failure = None
+    except Exception as error:  # noqa: BLE001 - compiled cores that fail to load: the sources run instead
+        if manifest is None:
+            raise
+        loaded = _import(resources, modules, owned, sources_only=True)
+        failure = f"they failed to load ({type(error).__name__}: {error})"
+    wanted = (*modules, *(manifest["modules"] if manifest else ()))
+    requested = {name: loaded[name] for name in wanted if name in loaded}
+    if manifest is None:
+        return requested, None
+    compiled = [name for name in manifest["modules"]
+                if isinstance(getattr(loaded.get(name), "__loader__", None), ExtensionFileLoader)]
+    if failure is None and len(compiled) == len(manifest["modules"]):
+        return requested, None
+    if failure is None:
+        ours = EXTENSION_SUFFIXES[0]
+        failure = (f"they are compiled for {manifest['ext_suffix']}, this interpreter loads {ours}"
+                   if manifest["ext_suffix"] != ours else
+                   f"{len(manifest['modules']) - len(compiled)} of {len(manifest['modules'])} did not load compiled")
+    return requested, f"running the model cores from their Python sources: {failure}"
 
 
 def load_private(resources: Path, module: str, packages: tuple[str, ...]) -> ModuleType:
     """Import ``module`` from ``resources`` with private copies of the top-level ``packages``."""
-
-    def owned(name: str) -> bool:
-        return name.split(".", 1)[0] in packages
-
-    saved = {name: mod for name, mod in sys.modules.items() if owned(name)}
-    for name in saved:
-        del sys.modules[name]
-    sys.path.insert(0, str(resources))
-    try:
-        result = importlib.import_module(module)
-    finally:
-        sys.path.remove(str(resources))
-        sys.path_importer_cache.pop(str(resources), None)
-        for name in [name for name in sys.modules if owned(name)]:
-            del sys.modules[name]
-        sys.modules.update(saved)
-    return result
+    return load_private_modules(resources, (module,), packages)[0][module]
 
 
 def content_key(resources: Path) -> str:
@@ -83,8 +174,10 @@ def slave_class(namespace: dict, resources: Path, name: str, base: str, packages
     key = content_key(resources)
     if key not in classes:
         module, _, base_name = base.rpartition(".")
-        parent = getattr(load_private(resources, module, packages), base_name)
+        modules, note = load_private_modules(resources, (module,), packages)
+        parent = getattr(modules[module], base_name)
         classes[key] = type(parent)(name, (parent,), {"__doc__": doc, "__module__": namespace["__name__"],
-                                                       "__qualname__": name})
+                                                       "__qualname__": name, "CORES_NOTE": note,
+                                                       "PRIVATE_MODULES": modules})
     namespace[name] = classes[key]
     return classes[key]
