@@ -12,11 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from fmu_controller.controller import ControllerCore, sample_times
-from fmu_controller.slave import ControllerSlave
-from fmu_plant.plant import PlantCore
-from fmu_plant.slave import PlantSlave
-
+from .compile.cores import Cores, installed_cores
 from .scenario import Scenario
 
 
@@ -30,10 +26,14 @@ def config_from_start_values(slave_class: type, start_values: dict[str, Any]) ->
     return slave_class.config(SimpleNamespace(**values))
 
 
-def run_monolithic(scenario: Scenario) -> dict[str, np.ndarray]:
-    """Run ``scenario`` (Gauss-Seidel) without FMI; columns named as the master's (``plant.phi``, ...)."""
+def run_monolithic(scenario: Scenario, cores: Cores | None = None) -> dict[str, np.ndarray]:
+    """Run ``scenario`` (Gauss-Seidel) without FMI on ``cores`` (default: the installed sources, see
+    :mod:`cosim.compile.cores` for an FMU's); columns named as the master's (``plant.phi``, ...)."""
     if scenario.coupling != "gauss-seidel":
         raise ValueError("the monolithic loop reproduces the Gauss-Seidel coupling only")
+    cores = installed_cores() if cores is None else cores
+    PlantCore, PlantSlave, ControllerCore = cores.PlantCore, cores.PlantSlave, cores.ControllerCore
+    ControllerSlave, sample_times = cores.ControllerSlave, cores.sample_times
     plant = PlantCore(config_from_start_values(PlantSlave, scenario.start_values.get("plant", {})))
     controller_config = config_from_start_values(ControllerSlave, scenario.start_values.get("controller", {}))
     signals = [(s.target.variable, s) for s in scenario.signals if s.target.component == "plant"]

@@ -1,0 +1,211 @@
+"""The model cores compiled with mypyc: they run compiled in each FMU, privately, with the interpreted cores'
+bits; where they cannot load, the Python sources run and one log line says so."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import subprocess
+import sys
+from dataclasses import replace
+from importlib.machinery import ExtensionFileLoader
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import MainJob
+
+from cosim.archive import read_zip, reproducible_zip
+from cosim.cli import MAIN_SCENARIOS
+from cosim.compile.cores import fmu_cores, installed_cores
+from cosim.compile.mypyc_build import CORE_MODULES, EXT_SUFFIX, MANIFEST, compile_cores, core_modules
+from cosim.fmu_build import CONTROLLER, PLANT, build_fmu
+from cosim.master import run_scenario
+from cosim.monolithic import run_monolithic
+from cosim.results_io import read_run
+from cosim.scenario import load_scenario
+
+NOTE = "running the model cores from their Python sources"
+"""The start of the one log line an FMU writes when its compiled cores do not load."""
+
+
+@pytest.fixture(scope="module")
+def interpreted_fmus(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Both FMUs built with ``--no-compile``."""
+    folder = tmp_path_factory.mktemp("interpreted")
+    for recipe in (PLANT, CONTROLLER):
+        build_fmu(recipe, folder, compiled=False)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def compiled_cores(controller_fmu: Path, tmp_path_factory: pytest.TempPathFactory):
+    return fmu_cores(controller_fmu, tmp_path_factory.mktemp("cores"))
+
+
+def _entries(fmu: Path) -> dict[str, bytes]:
+    return read_zip(fmu)
+
+
+@pytest.mark.parametrize("fmu_name", ["plant_fmu", "controller_fmu"])
+def test_each_fmu_carries_its_cores_compiled_beside_their_sources(fmu_name: str,
+                                                                  request: pytest.FixtureRequest) -> None:
+    files = _entries(request.getfixturevalue(fmu_name))
+    manifest = json.loads(files[f"resources/{MANIFEST}"])
+    packages = ("fmu_plant",) if fmu_name == "plant_fmu" else ("fmu_plant", "fmu_controller")
+    assert manifest["modules"] == core_modules(packages) and manifest["ext_suffix"] == EXT_SUFFIX
+    assert f"resources/{manifest['group']}{EXT_SUFFIX}" in files
+    for module in manifest["modules"]:
+        stem = "resources/" + module.replace(".", "/")
+        assert f"{stem}{EXT_SUFFIX}" in files and f"{stem}.py" in files, module
+
+
+def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_cores) -> None:
+    """Structural: what the FMU imports is the compiled code, not the source beside it."""
+    assert compiled_cores.note is None
+    for package, names in CORE_MODULES.items():
+        for name in names:
+            module = compiled_cores.modules[f"{package}.{name}"]
+            assert isinstance(module.__loader__, ExtensionFileLoader), module
+            assert module.__file__.endswith(EXT_SUFFIX)
+    model = compiled_cores.modules["fmu_plant.tras_model"].TrasModel
+    assert not inspect.isfunction(model.accelerations)  # a compiled method, not Python byte code
+    assert inspect.isfunction(installed_cores().modules["fmu_plant.plant"].PlantCore.advance)
+    assert "fmu_plant.plant" not in sys.modules or sys.modules["fmu_plant.plant"].__file__.endswith(".py")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", MAIN_SCENARIOS)
+def test_compiled_and_interpreted_cores_give_the_same_bits(name: str, compiled_cores, main_job: MainJob) -> None:
+    """The plain Python loop on compiled and on interpreted cores, and the master on the compiled FMUs (the
+    main job's run): the same doubles at every step, for the whole 60 s."""
+    scenario = load_scenario(name)
+    compiled = run_monolithic(scenario, compiled_cores)
+    interpreted = run_monolithic(scenario)
+    master = read_run(main_job.results / name)
+    for column in compiled:
+        assert np.array_equal(compiled[column], interpreted[column]), column
+        assert np.array_equal(master[column], compiled[column]), column
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["robust", "robust-rig"])
+def test_compiled_and_interpreted_fmus_give_the_same_bits_in_the_master(name: str, plant_fmu: Path,
+                                                                        interpreted_fmus: Path) -> None:
+    scenario = replace(load_scenario(name), stop_time=15.0)  # noise, perturbed plant, moves, the rig's rotors
+    compiled = run_scenario(scenario, fmu_dir=plant_fmu.parent)
+    interpreted = run_scenario(scenario, fmu_dir=interpreted_fmus)
+    for column in compiled.columns:
+        assert np.array_equal(compiled.column(column), interpreted.column(column)), column
+
+
+def _variant(source: Path, dest: Path, how: str) -> Path:
+    """``source`` with its compiled modules renamed to a foreign ABI, removed, or (the group library) broken."""
+    files = read_zip(source)
+    manifest = json.loads(files[f"resources/{MANIFEST}"])
+    compiled = [name for name in files if name.endswith(EXT_SUFFIX) and name.startswith("resources/")]
+    foreign = EXT_SUFFIX.replace("cpython-3", "cpython-9")
+    for name in compiled:
+        data = files.pop(name)
+        if how == "foreign ABI":
+            files[name.removesuffix(EXT_SUFFIX) + foreign] = data
+        elif how == "broken" and name == f"resources/{manifest['group']}{EXT_SUFFIX}":
+            files[name] = b"\x7fELF not a library"
+        elif how == "broken":
+            files[name] = data
+    if how == "foreign ABI":
+        manifest["ext_suffix"] = foreign
+        files[f"resources/{MANIFEST}"] = json.dumps(manifest).encode()
+    dest.mkdir(parents=True, exist_ok=True)
+    target = dest / source.name
+    target.write_bytes(reproducible_zip(files, executable=lambda name: name.startswith("binaries/")))
+    return target
+
+
+@pytest.mark.parametrize("how", ["foreign ABI", "hidden", "broken"])
+def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: str, plant_fmu: Path,
+                                                                          controller_fmu: Path,
+                                                                          tmp_path: Path) -> None:
+    for fmu in (plant_fmu, controller_fmu):
+        _variant(fmu, tmp_path / "fmus", how)
+    scenario = replace(load_scenario("paper-rig"), stop_time=7.0)
+    fallback = run_scenario(scenario, tmp_path / "fallback", fmu_dir=tmp_path / "fmus")
+    compiled = run_scenario(scenario, fmu_dir=plant_fmu.parent)
+    for column in compiled.columns:
+        assert np.array_equal(fallback.column(column), compiled.column(column)), column
+    log = (tmp_path / "fallback" / "messages.log").read_text().splitlines()
+    notes = [line for line in log if NOTE in line]
+    assert len(notes) == 2 and {n.split(":")[0] for n in notes} == {"plant", "controller"}, log
+    reason = {"foreign ABI": "compiled for .cpython-9", "hidden": "did not load compiled",
+              "broken": "failed to load"}[how]
+    assert all(reason in line for line in notes), notes
+
+
+ISOLATION = """
+import json, sys
+from pathlib import Path
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+import fmu_plant.tras_model as host_model  # the host's own copy stays the host's
+instances = []
+for path in sys.argv[1:]:
+    md, folder = read_model_description(path), extract(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=md.modelName)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1e-3)
+    entry = sys.modules[md.coSimulation.modelIdentifier == "TrasPlant" and "tras_plant_fmu" or "tras_controller_fmu"]
+    classes = list(entry._slave_classes.values())
+    instances.append((folder, classes[-1], fmu))
+modules = [cls.PRIVATE_MODULES["fmu_plant.tras_model"] for _, cls, _ in instances]
+print(json.dumps({
+    "files": [str(m.__file__) for m in modules], "folders": [str(f) for f, _, _ in instances],
+    "distinct": len({id(m) for m in modules}), "host": str(host_model.__file__),
+    "host_kept": sys.modules["fmu_plant.tras_model"] is host_model,
+    "groups_left": [name for name in sys.modules if name.endswith("__mypyc")],
+}))
+"""
+
+
+def test_plant_controller_and_another_build_of_the_plant_share_nothing_in_one_process(
+        plant_fmu: Path, controller_fmu: Path, tmp_path: Path) -> None:
+    """Three FMUs in one process, two of them plants of different content (and so different classes) with
+    the same module and group library names: each runs its own compiled copy, from its own folder."""
+    files = read_zip(plant_fmu)
+    files["resources/requirements.txt"] += b"# another build\n"
+    other = tmp_path / "other" / plant_fmu.name
+    other.parent.mkdir()
+    other.write_bytes(reproducible_zip(files, executable=lambda name: name.startswith("binaries/")))
+    done = subprocess.run([sys.executable, "-c", ISOLATION, str(plant_fmu), str(controller_fmu), str(other)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout.strip().splitlines()[-1])
+    assert found["distinct"] == 3
+    for file, folder in zip(found["files"], found["folders"], strict=True):
+        assert file.startswith(folder) and file.endswith(EXT_SUFFIX)
+    assert found["host"].endswith(".py") and found["host_kept"]
+    assert found["groups_left"] == []
+
+
+def test_compiling_is_reproducible_and_leaves_no_paths(tmp_path: Path) -> None:
+    """The plant's cores compiled twice, without the cache, in folders of different names: the same bytes,
+    and no folder, user or time stamp in them."""
+    built = []
+    for name in ("first-build", "second"):
+        stage = tmp_path / name
+        for package in ("fmu_plant",):
+            source = Path(installed_cores().modules["fmu_plant.plant"].__file__).parent
+            for path in source.glob("*.py"):
+                (stage / package).mkdir(parents=True, exist_ok=True)
+                (stage / package / path.name).write_bytes(path.read_bytes())
+        compile_cores(stage, ("fmu_plant",), "tras_plant_fmu_cores", cache=None)
+        built.append({p.relative_to(stage).as_posix(): p.read_bytes() for p in stage.rglob(f"*{EXT_SUFFIX}")})
+    assert built[0] == built[1] and len(built[0]) == 1 + len(CORE_MODULES["fmu_plant"])
+    for name, data in built[0].items():
+        text = subprocess.run(["strings", "-a"], input=data, capture_output=True).stdout.decode()
+        for needle in (str(tmp_path), "first-build", "/tmp/", "/home/", "/root/", "tras_mypyc_", ".c\n"):
+            assert needle not in text, (name, needle)
