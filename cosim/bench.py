@@ -1,9 +1,10 @@
-"""``tras-cosim bench``: the paper scenario's speed, side by side with a floor of two trivial FMUs.
+"""``tras-cosim bench``: the paper scenario with compiled and with interpreted cores, side by side with a floor.
 
-The floor is two pythonfmu FMUs with exactly the interfaces of ours (same inputs, outputs and
-connections) that do no work, run by the same master loop with the same recording. The ratio of the
-full loop to the floor is what we track first: it depends much less on how fast or loaded the machine is
-than the real-time factor, printed after it.
+In one run, in interleaved rounds: the FMUs as built (compiled cores), the same FMUs without their compiled
+modules (the cores' Python sources run), the floor, and paper-rig. The floor is our own two FMUs with cores
+that compute nothing (:mod:`cosim.floor.build`): the same C front, slave base and master loop with the same
+recording, so full - floor is the models' own cost. Ratios measured in one run hold better than absolute
+times on a busy machine.
 
 ``bench --tools`` runs ``TrasClosedLoop.ssp`` for its 60 s in libcosim and ECOS (through
 :mod:`cosim.other_tools`) and, in the same invocation, in this project's master with the same FMUs, start
@@ -13,17 +14,15 @@ values and Jacobi coupling, and prints the microseconds per step of each whole r
 from __future__ import annotations
 
 import argparse
-import json
-import shutil
-import sys
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 
-from pythonfmu import FmuBuilder
-
-from .fmu_build import ENTRY_DIR, RECIPES
+from .archive import read_zip, reproducible_zip
+from .compile.mypyc_build import EXT_SUFFIX, MANIFEST
+from .floor.build import build_floor_fmu
+from .fmu_build import RECIPES
 from .master import Cosimulation
 from .paths import artifacts_dir
 from .scenario import Scenario, load_scenario
@@ -31,39 +30,30 @@ from .system import Component, SystemDescription, load_system
 
 
 def build_floor(fmu_dir: Path, work: Path) -> tuple[SystemDescription, Path]:
-    """Trivial FMUs with the interfaces of the real ones, and the system that couples them."""
-    from fmpy import read_model_description
-
+    """The floor FMUs of the FMUs in ``fmu_dir`` (:mod:`cosim.floor.build`), and the system that couples them."""
     system = load_system()
-    components = []
-    for recipe, component in zip(RECIPES, sorted(system.components, key=lambda c: c.fmu != RECIPES[0].file_name),
-                                 strict=True):
-        md = read_model_description(str(fmu_dir / recipe.file_name))
-        model_name = f"Floor{md.modelName}"
-        stage = work / model_name
-        stage.mkdir()
-        script = stage / f"tras_bench_floor_{md.modelName.lower()}.py"
-        shutil.copyfile(ENTRY_DIR / "bench_floor.py", script)
-        interface = {"model_name": model_name,
-                     "inputs": [v.name for v in md.modelVariables if v.causality == "input"],
-                     "outputs": [v.name for v in md.modelVariables if v.causality == "output"]}
-        (stage / "interface.json").write_text(json.dumps(interface))
-        saved_path = list(sys.path)
-        try:
-            FmuBuilder.build_FMU(script, dest=work, project_files=[stage / "interface.json"])
-        finally:
-            sys.path[:] = saved_path
-            sys.modules.pop(script.stem, None)
-        components.append(Component(component.name, f"{model_name}.fmu"))
-    order = {c.name: i for i, c in enumerate(system.components)}
-    components.sort(key=lambda c: order[c.name])
-    return replace(system, name=f"{system.name}Floor", components=tuple(components)), work
+    components = tuple(Component(c.name, build_floor_fmu(fmu_dir / c.fmu, work).name) for c in system.components)
+    return replace(system, name=f"{system.name}Floor", components=components), work
 
 
-TARGET_RATIO = 2.0
-"""Full loop / floor, at most."""
-TARGET_REAL_TIME_FACTOR = 25.0
-"""Simulated seconds per second of stepping, at least (40 us per 1 ms step)."""
+def interpreted_copy(fmu_dir: Path, work: Path) -> Path:
+    """The FMUs of ``fmu_dir`` without their compiled cores (as ``build --no-compile`` builds them), in ``work``."""
+    work.mkdir(parents=True, exist_ok=True)
+    for recipe in RECIPES:
+        files = read_zip(fmu_dir / recipe.file_name)
+        kept = {name: data for name, data in files.items()
+                if not (name.startswith("resources/") and (name.endswith(EXT_SUFFIX) or name.endswith(MANIFEST)))}
+        (work / recipe.file_name).write_bytes(
+            reproducible_zip(kept, executable=lambda name: name.startswith("binaries/")))
+    return work
+
+
+TARGET_STEP_US = 15.0
+"""Microseconds per 1 ms step of the full loop with compiled cores, at most (real-time factor >= 65)."""
+STRETCH_STEP_US = 10.0
+"""The stretch target for the same."""
+TARGET_COMPILED_RATIO = 0.45
+"""Compiled / interpreted FMUs, the full loop, in the same run, at most."""
 TARGET_RIG_RATIO = 1.2
 """The rig scenario (the rotors' dynamics in the plant, speed loops in the controller) against the paper's, at most."""
 TARGET_PEER_SPEEDUP = 2.0
@@ -93,7 +83,7 @@ def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario,
 
 
 def run_benchmark(args: argparse.Namespace) -> int:
-    """Print the full loop's ratio to the floor, then microseconds per step and real-time factors."""
+    """Print compiled / interpreted, then microseconds per step of each loop, the floor and the models' own cost."""
     if getattr(args, "tools", False):
         return run_tools_benchmark()
     scenario, rig = load_scenario("paper"), load_scenario("paper-rig")
@@ -101,31 +91,41 @@ def run_benchmark(args: argparse.Namespace) -> int:
     repeat = max(1, args.repeat)
     progress = not getattr(args, "quiet", False)
     simulated = scenario.stop_time - scenario.start_time
-    _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV), "
-         f"the floor and paper-rig, {repeat} interleaved round(s) of each, the best kept")
+    _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV) with "
+         f"compiled and with interpreted cores, the floor and paper-rig, {repeat} interleaved round(s), the best kept")
+    if not all(f"resources/{MANIFEST}" in read_zip(fmu_dir / recipe.file_name) for recipe in RECIPES):
+        _say(f"  note: the FMUs in {fmu_dir} have no compiled cores (built with --no-compile): both loops interpret")
     with tempfile.TemporaryDirectory(prefix="tras_bench_") as tmp:
         tmp = Path(tmp)
         if progress:
-            _say("  building the floor: two trivial FMUs with the interfaces of ours")
-        floor_system, floor_dir = build_floor(fmu_dir, tmp)
-        floor_scenario = replace(scenario, start_values={}, signals=())
+            _say("  building the floor (our FMUs with trivial cores) and the interpreted FMUs (cores as source)")
+        floor_system, floor_dir = build_floor(fmu_dir, tmp / "floor-fmus")
+        interpreted_dir = interpreted_copy(fmu_dir, tmp / "interpreted-fmus")
         started = time.perf_counter()
-        full, floor, rig_full = _time_loops([("full", None, fmu_dir, scenario, tmp / "full"),
-                                             ("floor", floor_system, floor_dir, floor_scenario, tmp / "floor"),
-                                             ("paper-rig", None, fmu_dir, rig, tmp / "rig")], repeat,
-                                            progress=progress)
+        compiled, interpreted, floor, rig_full = _time_loops(
+            [("compiled", None, fmu_dir, scenario, tmp / "compiled"),
+             ("interpreted", None, interpreted_dir, scenario, tmp / "interpreted"),
+             ("floor", floor_system, floor_dir, scenario, tmp / "floor"),
+             ("paper-rig", None, fmu_dir, rig, tmp / "rig")], repeat, progress=progress)
         wall = time.perf_counter() - started
-    ratio = full / floor
-    verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
-    _say(f"full / floor ratio: {ratio:.2f} (target <= {TARGET_RATIO:g}: {verdict})")
-    for label, seconds in (("full loop (TrasController + TrasPlant)", full), ("floor (two trivial FMUs)", floor)):
-        _say(f"{label}: {seconds / scenario.steps * 1e6:.1f} us per step, real-time factor "
-             f"{simulated / seconds:.1f} ({seconds:.2f} s of stepping)")
-    rig_ratio = rig_full / full
+    ratio = compiled / interpreted
+    _say(f"compiled / interpreted: {ratio:.2f} (target <= {TARGET_COMPILED_RATIO:g}: "
+         f"{'met' if ratio <= TARGET_COMPILED_RATIO else 'NOT met'})")
+    per_step = {label: seconds / scenario.steps * 1e6 for label, seconds in
+                (("compiled", compiled), ("interpreted", interpreted), ("floor", floor))}
+    for label, what in (("compiled", "full loop, compiled cores"), ("interpreted", "full loop, interpreted cores"),
+                        ("floor", "floor (our FMUs, trivial cores)")):
+        seconds = {"compiled": compiled, "interpreted": interpreted, "floor": floor}[label]
+        _say(f"{what}: {per_step[label]:.1f} us per step, real-time factor {simulated / seconds:.1f}")
+    _say(f"the models' own cost (full - floor): compiled {per_step['compiled'] - per_step['floor']:.1f} us, "
+         f"interpreted {per_step['interpreted'] - per_step['floor']:.1f} us per step")
+    us = per_step["compiled"]
+    verdict = "met" if us <= TARGET_STEP_US else "NOT met"
+    stretch = "met" if us <= STRETCH_STEP_US else "not met"
+    _say(f"full loop target <= {TARGET_STEP_US:g} us per step: {verdict} (stretch {STRETCH_STEP_US:g} us: {stretch})")
+    rig_ratio = rig_full / compiled
     _say(f"paper-rig / paper ratio: {rig_ratio:.2f} (target <= {TARGET_RIG_RATIO:g}: "
-         f"{'met' if rig_ratio <= TARGET_RIG_RATIO else 'NOT met'}), {rig_full / rig.steps * 1e6:.1f} us per step")
-    met = simulated / full >= TARGET_REAL_TIME_FACTOR
-    _say(f"real-time factor target >= {TARGET_REAL_TIME_FACTOR:g}: {'met' if met else 'NOT met'}; "
+         f"{'met' if rig_ratio <= TARGET_RIG_RATIO else 'NOT met'}), {rig_full / rig.steps * 1e6:.1f} us per step; "
          f"total wall time {wall:.1f} s")
     return 0
 
