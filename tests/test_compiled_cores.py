@@ -209,3 +209,23 @@ def test_compiling_is_reproducible_and_leaves_no_paths(tmp_path: Path) -> None:
         text = subprocess.run(["strings", "-a"], input=data, capture_output=True).stdout.decode()
         for needle in (str(tmp_path), "first-build", "/tmp/", "/home/", "/root/", "tras_mypyc_", ".c\n"):
             assert needle not in text, (name, needle)
+
+
+def test_the_bench_floor_is_our_fmus_over_trivial_cores_and_the_interpreted_copy_runs_the_sources(
+        plant_fmu: Path, controller_fmu: Path, tmp_path: Path) -> None:
+    from cosim.bench import build_floor, interpreted_copy
+    from cosim.master import Cosimulation
+
+    scenario = replace(load_scenario("paper"), stop_time=0.5)
+    floor_system, floor_dir = build_floor(plant_fmu.parent, tmp_path / "floor")
+    with Cosimulation(floor_system, floor_dir) as cosim:
+        floor = cosim.run(scenario, tmp_path / "floor-run")
+    assert all(not np.any(floor.column(c)) for c in floor.columns if c != "time")  # nothing computed
+    assert len(floor.column("time")) == scenario.steps + 1
+    interpreted_dir = interpreted_copy(plant_fmu.parent, tmp_path / "interpreted")
+    assert not any(name.endswith(EXT_SUFFIX) for fmu in interpreted_dir.iterdir() for name in read_zip(fmu))
+    interpreted = run_scenario(scenario, tmp_path / "interpreted-run", fmu_dir=interpreted_dir)
+    compiled = run_scenario(scenario, fmu_dir=plant_fmu.parent)
+    for column in compiled.columns:
+        assert np.array_equal(interpreted.column(column), compiled.column(column)), column
+    assert NOTE not in (tmp_path / "interpreted-run" / "messages.log").read_text()
