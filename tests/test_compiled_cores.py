@@ -229,3 +229,36 @@ def test_the_bench_floor_is_our_fmus_over_trivial_cores_and_the_interpreted_copy
     for column in compiled.columns:
         assert np.array_equal(interpreted.column(column), compiled.column(column)), column
     assert NOTE not in (tmp_path / "interpreted-run" / "messages.log").read_text()
+
+
+TOOL_RUN = """
+import json, sys
+from importlib.machinery import ExtensionFileLoader
+from pathlib import Path
+from cosim import other_tools
+getattr(other_tools, sys.argv[1])(Path(sys.argv[2]), stop_time=0.05)
+found = {}
+for entry in ("tras_plant_fmu", "tras_controller_fmu"):
+    for cls in sys.modules[entry]._slave_classes.values():
+        found[entry] = [cls.CORES_NOTE, sorted(name for name, module in cls.PRIVATE_MODULES.items()
+                                                if isinstance(module.__loader__, ExtensionFileLoader))]
+print(json.dumps(found))
+"""
+
+
+@pytest.mark.parametrize("tool", ["libcosim", "ecos"])
+def test_libcosim_and_ecos_run_the_compiled_cores(tool: str, plant_fmu: Path, controller_fmu: Path,
+                                                  tmp_path: Path) -> None:
+    from cosim.other_tools import unavailable
+    from cosim.ssp import write_ssp
+
+    reason = unavailable(tool)
+    if reason is not None:
+        pytest.skip(reason)
+    ssp = write_ssp(plant_fmu.parent, tmp_path)
+    done = subprocess.run([sys.executable, "-c", TOOL_RUN, f"run_{tool}", str(ssp)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout.strip().splitlines()[-1])
+    assert found == {"tras_plant_fmu": [None, sorted(core_modules(("fmu_plant",)))],
+                     "tras_controller_fmu": [None, sorted(core_modules(("fmu_plant", "fmu_controller")))]}
