@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import MainJob
+from test_c_host import host  # noqa: F401 - the compiled C host, a fixture
 
 from cosim.archive import read_zip, reproducible_zip
 from cosim.cli import MAIN_SCENARIOS
@@ -262,3 +263,27 @@ def test_libcosim_and_ecos_run_the_compiled_cores(tool: str, plant_fmu: Path, co
     found = json.loads(done.stdout.strip().splitlines()[-1])
     assert found == {"tras_plant_fmu": [None, sorted(core_modules(("fmu_plant",)))],
                      "tras_controller_fmu": [None, sorted(core_modules(("fmu_plant", "fmu_controller")))]}
+
+
+@pytest.mark.parametrize("model", ["TrasPlant", "TrasController"])
+def test_in_the_c_host_the_compiled_cores_run_and_a_foreign_abi_runs_the_sources_saying_so_once(
+        model: str, plant_fmu: Path, controller_fmu: Path, tmp_path: Path, host: Path) -> None:  # noqa: F811
+    """The C host, with logging on, prints every message of status Warning or above: the compiled FMU none,
+    its copy of a foreign ABI exactly its one line; both run."""
+    import zipfile
+
+    from test_c_host import bare_environment, references, run_host
+
+    built = plant_fmu if model == "TrasPlant" else controller_fmu
+    printed = {}
+    for how, fmu in (("compiled", built), ("foreign ABI", _variant(built, tmp_path / "foreign", "foreign ABI"))):
+        folder = tmp_path / how
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        done = run_host(host, folder, model, "run", "0.05", "0.001", references(folder)["reals"],
+                        environment=bare_environment(FMI_HOST_LOGGING_ON="1"))
+        assert done.returncode == 0 and done.stdout == "steps 50\n", done.stdout + done.stderr
+        printed[how] = done.stderr.splitlines()
+    assert printed["compiled"] == []
+    lines = printed["foreign ABI"]
+    assert len(lines) == 1 and NOTE in lines[0] and "compiled for .cpython-9" in lines[0], lines

@@ -108,7 +108,9 @@ static fmi2Component instantiate(const char *dir, const char *model, const char 
     snprintf(location, sizeof location, "file://%s/resources", dir);
     read_guid(dir, guid, sizeof guid);
     (void)model;
-    return fmi.Instantiate(name, fmi2CoSimulation, guid, location, &callbacks, fmi2False, fmi2False);
+    /* loggingOn only when FMI_HOST_LOGGING_ON is set: then the FMU's warnings reach stderr too */
+    fmi2Boolean logging = getenv("FMI_HOST_LOGGING_ON") != NULL ? fmi2True : fmi2False;
+    return fmi.Instantiate(name, fmi2CoSimulation, guid, location, &callbacks, fmi2False, logging);
 }
 
 static void initialise(fmi2Component c) {
