@@ -3,7 +3,7 @@
 pythonfmu loads all FMUs of a process into one interpreter with one ``sys.modules``. The FMU entry scripts
 run this file with :func:`runpy.run_path` (so it is never cached under a shared name) and call
 :func:`slave_class`, which imports the packages found in the FMU's ``resources`` folder with
-:func:`load_private` and then takes them out of ``sys.modules`` again, restoring whatever was there before.
+:func:`load_private_modules` and then takes them out of ``sys.modules`` again, restoring whatever was there before.
 The FMU keeps references to its own module objects; another FMU, or the host, that imports a package of
 the same name gets its own.
 
@@ -139,11 +139,6 @@ def load_private_modules(resources: Path, modules: tuple[str, ...],
                    if manifest["ext_suffix"] != ours else
                    f"{len(manifest['modules']) - len(compiled)} of {len(manifest['modules'])} did not load compiled")
     return requested, f"running the model cores from their Python sources: {failure}"
-
-
-def load_private(resources: Path, module: str, packages: tuple[str, ...]) -> ModuleType:
-    """Import ``module`` from ``resources`` with private copies of the top-level ``packages``."""
-    return load_private_modules(resources, (module,), packages)[0][module]
 
 
 def content_key(resources: Path) -> str:
