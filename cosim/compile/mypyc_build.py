@@ -77,8 +77,12 @@ def core_modules(packages: tuple[str, ...]) -> list[str]:
 
 
 def mypy_version() -> str:
-    from mypy.version import __version__
-
+    """The version of mypy (and so of mypyc) here; a :class:`CompileError` saying what to do without it."""
+    try:
+        from mypy.version import __version__
+    except ImportError:
+        raise CompileError("compiling the model cores needs mypy, a dependency of tras-cosim (pip install "
+                           "'mypy==2.4.1'); or build pure-Python FMUs: 'tras-cosim build --no-compile'") from None
     return __version__
 
 
