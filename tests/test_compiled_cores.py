@@ -208,7 +208,7 @@ def test_compiling_is_reproducible_and_leaves_no_paths(tmp_path: Path) -> None:
     assert built[0] == built[1] and len(built[0]) == 1 + len(CORE_MODULES["fmu_plant"])
     for name, data in built[0].items():
         text = subprocess.run(["strings", "-a"], input=data, capture_output=True).stdout.decode()
-        for needle in (str(tmp_path), "first-build", "/tmp/", "/home/", "/root/", "tras_mypyc_", ".c\n"):
+        for needle in (str(tmp_path), "first-build", "/tmp/", "/home/", "/root/", "tras_mypyc_", "__native_"):
             assert needle not in text, (name, needle)
 
 

@@ -13,9 +13,12 @@ the group library like its packages: it is in ``sys.modules`` only while the FMU
 extraction of one FMU, loads the library from its own folder (a library of another path is another copy).
 
 Reproducible: mypyc runs on a scratch copy with relative file names, and the C is compiled from relative
-names without debug information, build id or ``__FILE__`` (``-DNDEBUG``), so the same sources, mypy, compiler
-and interpreter version give the same bytes. ``-ffp-contract=off`` keeps every multiply and add a rounding of
-its own, as in CPython, so the compiled arithmetic gives the interpreted one's doubles.
+names without debug information, symbol table, build id or ``__FILE__`` (``-DNDEBUG``), so the same sources,
+mypy, compiler and interpreter version give the same bytes. ``-ffp-contract=off`` keeps every multiply and add
+a rounding of its own, as in CPython, so the compiled arithmetic gives the interpreted one's doubles.
+
+The cores import at module level only: once the private import is done their modules are out of
+``sys.modules``, where mypyc's native import would look for them at call time.
 
 A content-addressed cache (:func:`cache_dir`) keeps compiled cores by a digest of everything that goes into
 them, so building the same sources again costs no compilation.
@@ -48,8 +51,9 @@ EXT_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 """The extension suffix of this interpreter, for example ``.cpython-311-x86_64-linux-gnu.so``."""
 CFLAGS = ("-O2", "-g0", "-DNDEBUG", "-fwrapv", "-fPIC", "-shared", "-fvisibility=hidden", "-ffp-contract=off",
           "-Wno-unused-function", "-Wno-unused-label", "-Wno-unused-variable", "-Wno-unused-but-set-variable",
-          "-Wno-array-bounds", "-Wno-cpp", "-Wl,--build-id=none")
-"""Flags for every compiled file: no debug information, no build id, no fused multiply-adds."""
+          "-Wno-array-bounds", "-Wno-cpp", "-s", "-Wl,--build-id=none")
+"""Flags for every compiled file: no debug information, symbol table (with its source file names) or build id,
+no fused multiply-adds."""
 CACHE_ENV = "TRAS_COSIM_COMPILE_CACHE"
 """Environment variable: the folder of the compile cache, or ``off`` for none."""
 
