@@ -123,15 +123,23 @@ def _variant(source: Path, dest: Path, how: str) -> Path:
     return target
 
 
+SHORT_RIG = replace(load_scenario("paper-rig"), stop_time=7.0)
+"""The rig's rotors, the controller active from 5 s and the pitch moving from 6 s."""
+
+
+@pytest.fixture(scope="module")
+def compiled_short_rig(plant_fmu: Path, controller_fmu: Path):
+    return run_scenario(SHORT_RIG, fmu_dir=plant_fmu.parent)
+
+
 @pytest.mark.parametrize("how", ["foreign ABI", "hidden", "broken"])
 def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: str, plant_fmu: Path,
-                                                                          controller_fmu: Path,
-                                                                          tmp_path: Path) -> None:
+                                                                          controller_fmu: Path, tmp_path: Path,
+                                                                          compiled_short_rig) -> None:
     for fmu in (plant_fmu, controller_fmu):
         _variant(fmu, tmp_path / "fmus", how)
-    scenario = replace(load_scenario("paper-rig"), stop_time=7.0)
-    fallback = run_scenario(scenario, tmp_path / "fallback", fmu_dir=tmp_path / "fmus")
-    compiled = run_scenario(scenario, fmu_dir=plant_fmu.parent)
+    fallback = run_scenario(SHORT_RIG, tmp_path / "fallback", fmu_dir=tmp_path / "fmus")
+    compiled = compiled_short_rig
     for column in compiled.columns:
         assert np.array_equal(fallback.column(column), compiled.column(column)), column
     log = (tmp_path / "fallback" / "messages.log").read_text().splitlines()
