@@ -1,1 +1,0 @@
-"""The benchmark's floor: this project's FMUs with cores that compute nothing (:mod:`cosim.floor.build`)."""
