@@ -134,6 +134,7 @@ def compiled_short_rig(plant_fmu: Path, controller_fmu: Path):
     return run_scenario(SHORT_RIG, fmu_dir=plant_fmu.parent)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["foreign ABI", "hidden", "broken"])
 def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: str, plant_fmu: Path,
                                                                           controller_fmu: Path, tmp_path: Path,
@@ -182,6 +183,7 @@ print(json.dumps({
 """
 
 
+@pytest.mark.slow
 def test_plant_controller_and_another_build_of_the_plant_share_nothing_in_one_process(
         plant_fmu: Path, controller_fmu: Path, tmp_path: Path) -> None:
     """Three FMUs in one process, two of them plants of different content (and so different classes) with
@@ -202,6 +204,7 @@ def test_plant_controller_and_another_build_of_the_plant_share_nothing_in_one_pr
     assert found["groups_left"] == []
 
 
+@pytest.mark.slow
 def test_compiling_is_reproducible_and_leaves_no_paths(tmp_path: Path) -> None:
     """The plant's cores compiled twice, without the cache, in folders of different names: the same bytes,
     and no folder, user or time stamp in them."""
@@ -256,6 +259,7 @@ print(json.dumps(found))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tool", ["libcosim", "ecos"])
 def test_libcosim_and_ecos_run_the_compiled_cores(tool: str, plant_fmu: Path, controller_fmu: Path,
                                                   tmp_path: Path) -> None:
@@ -274,6 +278,7 @@ def test_libcosim_and_ecos_run_the_compiled_cores(tool: str, plant_fmu: Path, co
                      "tras_controller_fmu": [None, sorted(core_modules(CONTROLLER.packages))]}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["TrasPlant", "TrasController"])
 def test_in_the_c_host_the_compiled_cores_run_and_a_foreign_abi_runs_the_sources_saying_so_once(
         model: str, plant_fmu: Path, controller_fmu: Path, tmp_path: Path, host: Path) -> None:  # noqa: F811
