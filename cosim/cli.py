@@ -257,7 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.set_defaults(handler=cmd_validate)
 
-    p = sub.add_parser("bench", help="real-time factor of the paper scenario against a trivial-FMU floor")
+    p = sub.add_parser("bench", help="the paper scenario, compiled against interpreted cores, over a floor of "
+                                     "our FMUs with trivial cores")
     p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")

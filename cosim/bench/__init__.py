@@ -1,3 +1,4 @@
-"""The benchmarks: the closed loop against a floor of trivial FMUs and in other tools (:mod:`.closed_loop`),
-campaign throughput (:mod:`.sweep`), the identification's default fit (:mod:`.identify`). Each reports ratios
-measured side by side in one run, or a time against its target."""
+"""The benchmarks: the closed loop, compiled against interpreted cores, over a floor of our FMUs with trivial
+cores (:mod:`.floor`), and in other tools (:mod:`.closed_loop`); campaign throughput (:mod:`.sweep`); the
+identification's default fit (:mod:`.identify`). Each reports ratios measured side by side in one run, or a
+time against its target."""
