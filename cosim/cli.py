@@ -1,9 +1,9 @@
 """``tras-cosim``: the INTECO twin rotor (TRAS) and its ISMC + EKF controller as two FMI 2.0 FMUs.
 
-Without a command it is the README's one-liner: build both FMUs and the SSP, validate them, run the main
-scenarios into ``results/``, and write each scenario's report and figures and ``results/REPORT.md``.
-Errors are one line on stderr and a non-zero exit status; nothing computed is lost (the results stay on
-disk).
+Without a command it is the README's one-liner: build both FMUs and the SSP, validate them, write the
+cross-check material again where the build folder has it for other FMUs, run the main scenarios into
+``results/``, and write each scenario's report and figures and ``results/REPORT.md``. Errors are one line
+on stderr and a non-zero exit status; nothing computed is lost (the results stay on disk).
 """
 
 from __future__ import annotations
@@ -143,6 +143,7 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
 
 
 def cmd_default(args: argparse.Namespace) -> int:
+    from .cross_check import refresh_if_stale
     from .fmu_build import build_all
     from .master import run_scenario
     from .paths import build_dir
@@ -154,6 +155,8 @@ def cmd_default(args: argparse.Namespace) -> int:
         print(f"built {path}")
     if cmd_validate(argparse.Namespace(dir=fmu_dir)):
         return 1
+    for folder in refresh_if_stale(fmu_dir / "cross-check", fmu_dir):
+        print(f"cross-check material refreshed for the FMUs just built: {folder}")
     folders = []
     for name in MAIN_SCENARIOS:
         scenario = load_scenario(name)

@@ -87,6 +87,28 @@ def write_cross_check(root: Path | None = None, fmu_dir: Path | None = None, sce
     return folders
 
 
+def stale_models(root: Path, fmu_dir: Path, system: SystemDescription | None = None) -> list[str]:
+    """The models whose FMU in the material under ``root`` differs from the one in ``fmu_dir`` (all of them if
+    the material is incomplete)."""
+    system = load_system() if system is None else system
+    stale = []
+    for component in system.components:
+        fmu = Path(fmu_dir) / component.fmu
+        model = read_model_description(str(fmu)).modelName
+        copy = model_dir(root, model) / f"{model}.fmu"
+        if not copy.is_file() or copy.read_bytes() != fmu.read_bytes():
+            stale.append(model)
+    return stale
+
+
+def refresh_if_stale(root: Path, fmu_dir: Path) -> list[Path]:
+    """Write the material under ``root`` again if it exists and its FMUs are not those in ``fmu_dir``; return the
+    model folders written (none when the material is current or absent: it is never created here)."""
+    if not Path(root).is_dir() or not stale_models(root, fmu_dir):
+        return []
+    return write_cross_check(root, fmu_dir)
+
+
 def _inputs(md, component: str, system: SystemDescription, scenario: Scenario, times: np.ndarray,
             column) -> np.ndarray:
     """Every input of ``md`` at ``times``: its connection's source, else a scenario signal or its start."""

@@ -122,19 +122,21 @@ def test_a_masters_inputs_and_outputs_read_back_as_python_has_them(host: Path, u
 
 def test_a_virtual_environments_packages_are_seen(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
     """TRAS_COSIM_PYTHON names a virtual environment's interpreter: its site-packages are on the embedded
-    interpreter's path (a sitecustomize there records the process that imported it)."""
+    interpreter's path (a .pth file there, which site runs from that folder only, records the process that read
+    it; a sitecustomize module would be shadowed by a distribution's own, as Debian's)."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", "--system-site-packages", str(venv)], check=True)
     site_packages = next(venv.glob("lib/python3*/site-packages"))
     marker = tmp_path / "imported-by"
-    (site_packages / "sitecustomize.py").write_text(
-        f"import os, sys\nopen({str(marker)!r}, 'a').write(f'{{os.getpid()}} {{sys.prefix}}\\n')\n")
+    (site_packages / "tras_marker.pth").write_text(
+        f"import os, sys; open({str(marker)!r}, 'a').write(f'{{os.getpid()}} {{sys.prefix}}\\n')\n")
     folder = unpacked["TrasController"]
     done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
                     environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
     assert done.returncode == 0, done.stderr
-    prefixes = {line.split()[1] for line in marker.read_text().splitlines()}
-    assert prefixes == {str(venv)} and len(marker.read_text().splitlines()) == 2  # the probe, then the FMU
+    readers = {tuple(line.split(maxsplit=1)) for line in marker.read_text().splitlines()}
+    assert {prefix for _, prefix in readers} == {str(venv)}
+    assert len({pid for pid, _ in readers}) == 2  # the probe, then the FMU in the host (site may read a .pth twice)
 
 
 def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
@@ -147,13 +149,31 @@ def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path
         assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10\n", ""), model
 
 
+def no_python_found(host: Path, folder: Path, environment: dict[str, str]) -> str:
+    """Instantiate where no interpreter fits: the front's one line, which it writes to stderr itself (for hosts
+    that show no FMI log) and to the FMI logger (the host prints that as ``[INSTANCE status 3] MESSAGE``)."""
+    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
+                    environment=environment)
+    assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
+    logged = [line for line in done.stderr.splitlines() if line.startswith("[")]
+    written = [line for line in done.stderr.splitlines() if not line.startswith("[")]
+    assert len(written) == 1 and len(logged) == 1 and logged[0].endswith(f" status 3] {written[0]}"), done.stderr
+    assert written[0].startswith("fmi2Instantiate: TrasController needs Python 3.11 or newer")
+    assert written[0].endswith("Set TRAS_COSIM_PYTHON to such a Python, or install what is missing")
+    return written[0]
+
+
 def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path, unpacked: dict[str, Path],
                                                                       tmp_path: Path) -> None:
     missing = tmp_path / "nowhere" / "bin" / "python"
-    folder = unpacked["TrasController"]
-    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
-                    environment=bare_environment(TRAS_COSIM_PYTHON=str(missing)))
-    lines = done.stderr.splitlines()
-    assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
-    assert len(lines) == 1 and f"TRAS_COSIM_PYTHON ({missing}): not found" in lines[0]
-    assert "Set TRAS_COSIM_PYTHON to such a Python" in lines[0]
+    line = no_python_found(host, unpacked["TrasController"], bare_environment(TRAS_COSIM_PYTHON=str(missing)))
+    assert f"none fits: TRAS_COSIM_PYTHON ({missing}): not found." in line
+
+
+def test_without_python_on_path_every_candidate_is_named(host: Path, unpacked: dict[str, Path],
+                                                         tmp_path: Path) -> None:
+    """The FMU records the version it needs, not a path: with no Python on PATH nothing is found."""
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    line = no_python_found(host, unpacked["TrasController"], bare_environment(PATH=str(empty)))
+    assert "none fits: python3.11 on PATH: not found; python3 on PATH: not found." in line

@@ -48,11 +48,19 @@ def test_values_with_spaces_are_shell_quoted() -> None:
 
 
 def test_preload_is_the_libpython_this_interpreter_runs_on() -> None:
+    """The library the interpreter is linked against; for an interpreter linked statically (Debian's python3.11,
+    although its Py_ENABLE_SHARED says 1) the distribution's libpython of the same version."""
     path = libpython()
     assert path.is_file() and path.name.startswith(f"libpython{sysconfig.get_config_var('LDVERSION')}.so")
-    if sysconfig.get_config_var("Py_ENABLE_SHARED") and shutil.which("ldd"):
-        ldd = subprocess.run(["ldd", sys.executable], capture_output=True, text=True).stdout
-        assert str(path.resolve()) in {str(Path(p).resolve()) for p in ldd.split() if p.startswith("/")}
+    if shutil.which("ldd") is None:
+        pytest.skip("no ldd to read what the interpreter is linked against")
+    ldd = subprocess.run(["ldd", sys.executable], capture_output=True, text=True).stdout
+    linked = {Path(p).resolve() for p in ldd.split() if p.startswith("/") and Path(p).name.startswith("libpython")}
+    if linked:
+        assert linked == {path.resolve()}
+    else:
+        libdir = Path(sysconfig.get_config_var("LIBDIR"))
+        assert path.parent in {libdir, libdir / (sysconfig.get_config_var("MULTIARCH") or "")}
 
 
 def test_home_and_path_find_this_environment_and_numpy() -> None:

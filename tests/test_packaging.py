@@ -63,6 +63,19 @@ def build_backend(source: Path, hook: str, out: Path) -> Path:
     return out / completed.stdout.strip().splitlines()[-1]
 
 
+def extract_plain(archive: tarfile.TarFile, folder: Path) -> None:
+    """Extract an archive of plain files and folders inside ``folder``: tarfile's ``data`` filter where this
+    Python has it (3.11.4 and newer), else the same refusal of links and paths outside ``folder``, by hand."""
+    if hasattr(tarfile, "data_filter"):
+        archive.extractall(folder, filter="data")
+        return
+    for member in archive.getmembers():
+        name = Path(member.name)
+        if not (member.isfile() or member.isdir()) or name.is_absolute() or ".." in name.parts:
+            raise tarfile.TarError(f"{member.name}: not a plain file or folder inside the archive")
+    archive.extractall(folder)
+
+
 @pytest.fixture(scope="module")
 def sources(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return clean_copy(PROJECT_ROOT, tmp_path_factory.mktemp("clone") / "tras-cosim")
@@ -74,7 +87,7 @@ def wheel(sources: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     work = tmp_path_factory.mktemp("dist")
     sdist = build_backend(sources, "build_sdist", work / "sdist")
     with tarfile.open(sdist) as archive:
-        archive.extractall(work / "unpacked", filter="data")
+        extract_plain(archive, work / "unpacked")
     return build_backend(next((work / "unpacked").iterdir()), "build_wheel", work / "wheel")
 
 

@@ -3,6 +3,8 @@ material that fmpy's validator accepts, requirements that ``pythonfmu deploy`` r
 
 from __future__ import annotations
 
+import os
+import site
 import subprocess
 import sys
 import zipfile
@@ -13,8 +15,10 @@ from fmpy.cross_check.validate_vendor_repo import validate_repo
 from fmpy.util import read_csv, read_ref_opt_file
 from fmu_checks import archive_contents as contents
 from pythonfmu import deploy as pythonfmu_deploy
+from test_packaging import clean_copy
 
-from cosim.cross_check import REFERENCE_OUTPUTS, model_dir, write_cross_check
+from cosim import cross_check
+from cosim.cross_check import REFERENCE_OUTPUTS, model_dir, refresh_if_stale, write_cross_check
 from cosim.fmu_build import RECIPES, build_all
 from cosim.paths import PROJECT_ROOT
 from cosim.ssp import SSP_NAME, write_ssp
@@ -45,6 +49,38 @@ def test_committed_artifact_matches_the_sources(built: Path, name: str) -> None:
     fresh, old = contents((built / name).read_bytes()), contents(committed.read_bytes())
     changed = sorted(n for n in fresh.keys() | old.keys() if fresh.get(n) != old.get(n))
     assert not changed, f"{committed} is stale ({len(changed)} entries differ, e.g. {changed[0]}): {REBUILD}"
+
+
+BUILD_ELSEWHERE = """
+import sys
+from pathlib import Path
+from cosim.fmu_build import build_all
+import cosim
+assert Path(cosim.__file__).is_relative_to(sys.argv[1]), cosim.__file__
+build_all(Path(sys.argv[2]))
+"""
+
+
+def test_a_build_from_another_folder_and_interpreter_is_byte_identical_and_records_no_path(tmp_path: Path) -> None:
+    """Another copy of the sources, built from another working folder by another interpreter of this Python (a
+    virtual environment of it, borrowing this one's packages through a .pth file), gives the same bytes; no file
+    inside either build holds a path of the machine, the sources or the interpreters."""
+    here = build_all(tmp_path / "here")
+    sources = clean_copy(PROJECT_ROOT, tmp_path / "elsewhere" / "sources")
+    venv = tmp_path / "elsewhere" / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    (next(venv.glob("lib/python3*/site-packages")) / "borrowed.pth").write_text("\n".join(site.getsitepackages()))
+    done = subprocess.run([str(venv / "bin" / "python"), "-c", BUILD_ELSEWHERE, str(sources), str(tmp_path / "there")],
+                          cwd=tmp_path / "elsewhere", env={**os.environ, "PYTHONPATH": str(sources)},
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    machine = {str(PROJECT_ROOT), str(tmp_path), sys.prefix, sys.base_prefix, os.path.realpath(sys.executable),
+               str(Path.home()) + "/"}
+    for path in here:
+        assert path.read_bytes() == (tmp_path / "there" / path.name).read_bytes(), path.name
+        for name, data in contents(path.read_bytes()).items():
+            found = [text for text in machine if text.encode() in data]
+            assert not found, f"{path.name}: {name} holds {found}"
 
 
 # --- FMI cross-check material -------------------------------------------------------------------------------
@@ -88,6 +124,31 @@ def test_committed_cross_check_material_matches_the_sources(fresh_cross_check: P
         same = (contents(path.read_bytes()) == contents(old.read_bytes()) if path.suffix == ".fmu"
                 else path.read_bytes() == old.read_bytes())
         assert same, f"{old} is stale: run 'tras-cosim crosscheck' after 'tras-cosim build'"
+
+
+def material_with(root: Path, fmus: dict[str, bytes]) -> dict[Path, bytes]:
+    """Cross-check folders under ``root`` holding these FMU bytes and a reference file; every file's bytes."""
+    for model, data in fmus.items():
+        (model_dir(root, model)).mkdir(parents=True)
+        (model_dir(root, model) / f"{model}.fmu").write_bytes(data)
+        (model_dir(root, model) / f"{model}_ref.csv").write_text("time\n0.0\n")
+    return {path: path.read_bytes() for path in root.rglob("*") if path.is_file()}
+
+
+def test_the_main_job_leaves_current_or_absent_cross_check_material_alone(built: Path, tmp_path: Path) -> None:
+    before = material_with(tmp_path / "current", {m: (built / f"{m}.fmu").read_bytes() for m in MODELS})
+    assert refresh_if_stale(tmp_path / "current", built) == []
+    assert {path: path.read_bytes() for path in before} == before
+    assert refresh_if_stale(tmp_path / "absent", built) == [] and not (tmp_path / "absent").exists()
+
+
+def test_the_main_job_refreshes_material_whose_fmus_it_did_not_build(built: Path, tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    material_with(tmp_path / "stale", {"TrasPlant": (built / "TrasPlant.fmu").read_bytes(), "TrasController": b"old"})
+    assert cross_check.stale_models(tmp_path / "stale", built) == ["TrasController"]
+    calls = []
+    monkeypatch.setattr(cross_check, "write_cross_check", lambda *args: calls.append(args) or ["written"])
+    assert refresh_if_stale(tmp_path / "stale", built) == ["written"] and calls == [(tmp_path / "stale", built)]
 
 
 # --- requirements for pythonfmu deploy ------------------------------------------------------------------

@@ -1,9 +1,9 @@
 """Can this interpreter run the FMU, and where is its shared libpython? Run by the FMU's C front.
 
-The front (``fmi_front.c``) runs ``<candidate python> find_python.py`` for each interpreter it considers
-and reads one line from standard output:
+The front (``fmi_front.c``) runs ``<candidate python> find_python.py 3.X`` for each interpreter it considers,
+3.X the version the FMU needs, and reads one line from standard output:
 
-- ``ok<TAB><path of the shared libpython>`` when the interpreter is Python 3.11 or newer, has a shared
+- ``ok<TAB><path of the shared libpython>`` when the interpreter is Python 3.X or newer, has a shared
   libpython, and has the FMU's requirements (``requirements.txt`` beside this file, one
   ``name`` or ``name>=version`` a line, as pip reads it) installed in its environment;
 - ``no<TAB><one line saying why and what to install>`` otherwise.
@@ -21,7 +21,7 @@ import sysconfig
 from pathlib import Path
 
 MIN_PYTHON = (3, 11)
-"""The oldest Python the FMUs' code runs on (the project's ``requires-python``)."""
+"""The oldest Python the FMUs' code runs on (the project's ``requires-python``), recorded in the FMU's binary."""
 
 
 def find_libpython() -> Path:
@@ -80,10 +80,10 @@ def missing_requirements(lines: list[str]) -> list[str]:
     return missing
 
 
-def verdict(requirements: Path) -> str:
-    """The one line the front reads: ``ok<TAB>libpython`` or ``no<TAB>reason``."""
-    if sys.version_info[:2] < MIN_PYTHON:
-        found, oldest = (".".join(map(str, v)) for v in (sys.version_info[:2], MIN_PYTHON))
+def verdict(requirements: Path, oldest: tuple[int, ...] = MIN_PYTHON) -> str:
+    """The one line the front reads: ``ok<TAB>libpython`` or ``no<TAB>reason``; ``oldest`` the version needed."""
+    if sys.version_info[:2] < oldest:
+        found, oldest = (".".join(map(str, v)) for v in (sys.version_info[:2], oldest))
         return f"no\tPython {found} is older than {oldest}"
     try:
         library = find_libpython()
@@ -96,5 +96,11 @@ def verdict(requirements: Path) -> str:
     return f"ok\t{library}"
 
 
+def _version(text: str) -> tuple[int, ...]:
+    """'3.11' -> (3, 11); the front passes the version its FMU needs."""
+    return tuple(int(part) for part in text.split("."))
+
+
 if __name__ == "__main__":
-    print(verdict(Path(__file__).with_name("requirements.txt")))
+    needed = _version(sys.argv[1]) if len(sys.argv) > 1 else MIN_PYTHON
+    print(verdict(Path(__file__).with_name("requirements.txt"), needed))

@@ -48,7 +48,7 @@ typedef struct {
     const char *name;
 } Variable;
 
-#include "model.h" /* MODEL_IDENTIFIER, RECORDED_PYTHON, MIN_PYTHON, N_VARIABLES, VARIABLES[] */
+#include "model.h" /* MODEL_IDENTIFIER, MIN_PYTHON, N_VARIABLES, VARIABLES[] */
 
 static const char *const TYPE_NAMES[] = {"no variable", "a Real", "an Integer", "a Boolean", "a String"};
 static const char *const CAUSALITY_NAMES[] = {"a parameter", "a calculated parameter", "an input", "an output",
@@ -582,11 +582,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     int ready = 1;
     {
         snprintf(probe, sizeof probe, "%s%s", folder, PROBE_SCRIPT);
-        ready = python_runtime_ensure(probe, RECORDED_PYTHON, why, sizeof why);
+        ready = python_runtime_ensure(probe, MIN_PYTHON, why, sizeof why);
         if (!ready) {
             snprintf(text, sizeof text, "fmi2Instantiate: " MODEL_IDENTIFIER " needs Python " MIN_PYTHON " or newer with a "
                      "shared libpython and resources/requirements.txt installed; none fits: %s. Set "
                      PYTHON_VARIABLE " to such a Python, or install what is missing", why);
+            fprintf(stderr, "%s\n", text); /* hosts that show no FMI log (ecos) still say why */
         } else if (!(ready = load_inner(folder, why, sizeof why))) {
             snprintf(text, sizeof text, "fmi2Instantiate: %s", why);
         }

@@ -1,13 +1,16 @@
 /* The Python runtime under the FMU's C front.
 
    pythonfmu's export library calls the Python C API but does not link libpython. A Python host (fmpy,
-   libcosimpy, ecospy) has Python in the process already; this file makes any other host work too:
+   libcosimpy, ecospy) has Python in the process already; this file makes any other host work too. The FMU
+   records only the Python version it needs (MIN_PYTHON, "3.11": that version or newer), never a path of the
+   machine that built it:
 
-   1. an initialised interpreter in the process (Py_IsInitialized found and true) is used as it is;
+   1. an initialised interpreter in the process (Py_IsInitialized found and true) is used as it is, if its
+      version (Py_GetVersion) is the one needed or newer;
    2. otherwise the candidates are tried in this order: the interpreter named by $TRAS_COSIM_PYTHON (if the
-      variable is set, it is the only candidate); the interpreter recorded at build time; python3 on PATH.
-      Each candidate runs resources/find_python.py, which answers "ok<TAB>libpython path" when it is
-      Python >= 3.11 with a shared libpython and the FMU's requirements installed, or "no<TAB>why";
+      variable is set, it is the only candidate); python3.X on PATH (X the minor version needed); python3 on
+      PATH. Each candidate runs "resources/find_python.py 3.X", which answers "ok<TAB>libpython path" when it
+      is Python 3.X or newer with a shared libpython and the FMU's requirements installed, or "no<TAB>why";
    3. the first that fits has its libpython loaded with RTLD_GLOBAL (its own extension modules, numpy's
       too, need its symbols) and is started with its own path as program name, so that sys.prefix and
       sys.path are those of its environment, a virtual environment's site-packages included. It is started
@@ -37,6 +40,7 @@ typedef wchar_t *DecodeLocaleFn(const char *, size_t *);
 typedef void SetProgramNameFn(const wchar_t *);
 typedef void InitializeExFn(int);
 typedef void *SaveThreadFn(void);
+typedef const char *GetVersionFn(void);
 
 static void *symbol(void *scope, const char *name) {
     return dlsym(scope, name);
@@ -45,6 +49,26 @@ static void *symbol(void *scope, const char *name) {
 static int python_is_running(void *scope) {
     IsInitializedFn *is_initialized = (IsInitializedFn *)symbol(scope, "Py_IsInitialized");
     return is_initialized != NULL && is_initialized();
+}
+
+/* Major and minor number of a version text such as "3.11" or "3.12.1 (main, ...)"; 0 if it has none. */
+static int version_number(const char *text, int *major, int *minor) {
+    return text != NULL && sscanf(text, "%d.%d", major, minor) == 2;
+}
+
+/* Whether the interpreter already in the process is version needed or newer; else why not, in why. */
+static int running_python_fits(const char *needed, char *why, size_t size) {
+    GetVersionFn *get_version = (GetVersionFn *)symbol(RTLD_DEFAULT, "Py_GetVersion");
+    int major, minor, needed_major, needed_minor;
+    if (get_version == NULL || !version_number(get_version(), &major, &minor) ||
+        !version_number(needed, &needed_major, &needed_minor)) {
+        return 1; /* nothing to compare: let the FMU's own imports say what is missing */
+    }
+    if (major > needed_major || (major == needed_major && minor >= needed_minor)) {
+        return 1;
+    }
+    snprintf(why, size, "the Python running in this process is %d.%d, older than %s", major, minor, needed);
+    return 0;
 }
 
 /* The executable file for name: name itself if it has a slash, else the first match on PATH. */
@@ -66,8 +90,9 @@ static int find_executable(const char *name, char *path, size_t size) {
     return 0;
 }
 
-/* Run "python probe_script" and keep the first line it prints in answer. */
-static void run_probe(const char *python, const char *probe_script, char *answer, size_t size) {
+/* Run "python probe_script version" and keep the first line it prints in answer. */
+static void run_probe(const char *python, const char *probe_script, const char *version, char *answer,
+                      size_t size) {
     int pipe_ends[2];
     if (pipe2(pipe_ends, O_CLOEXEC) != 0) {
         snprintf(answer, size, "no\tcannot create a pipe to run it");
@@ -78,7 +103,7 @@ static void run_probe(const char *python, const char *probe_script, char *answer
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 1);
     posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    char *argv[] = {(char *)python, (char *)probe_script, NULL};
+    char *argv[] = {(char *)python, (char *)probe_script, (char *)version, NULL};
     pid_t child;
     int failed = posix_spawn(&child, python, &actions, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&actions);
@@ -140,14 +165,16 @@ static void add_reason(char *why, size_t size, const char *label, const char *re
     snprintf(why + used, size - used, "%s%s: %s", used ? "; " : "", label, reason);
 }
 
-int python_runtime_ensure(const char *probe_script, const char *recorded_python, char *why, size_t why_size) {
+int python_runtime_ensure(const char *probe_script, const char *version, char *why, size_t why_size) {
     why[0] = '\0';
     if (python_is_running(RTLD_DEFAULT)) {
-        return 1;
+        return running_python_fits(version, why, why_size);
     }
+    char versioned[64], versioned_label[96];
+    snprintf(versioned, sizeof versioned, "python%s", version);
+    snprintf(versioned_label, sizeof versioned_label, "%s on PATH", versioned);
     const char *named = getenv(PYTHON_VARIABLE);
-    const char *candidates[2][2] = {{recorded_python, "the Python recorded at build time"},
-                                    {"python3", "python3 on PATH"}};
+    const char *candidates[2][2] = {{versioned, versioned_label}, {"python3", "python3 on PATH"}};
     int count = 2;
     if (named != NULL && *named != '\0') {
         candidates[0][0] = named;
@@ -157,12 +184,16 @@ int python_runtime_ensure(const char *probe_script, const char *recorded_python,
     for (int i = 0; i < count; i++) {
         char label[4200], path[4096], answer[2048], reason[2048];
         int found = find_executable(candidates[i][0], path, sizeof path);
-        snprintf(label, sizeof label, "%s (%s)", candidates[i][1], found ? path : candidates[i][0]);
+        if (found || count == 1) {
+            snprintf(label, sizeof label, "%s (%s)", candidates[i][1], found ? path : candidates[i][0]);
+        } else {
+            snprintf(label, sizeof label, "%s", candidates[i][1]);
+        }
         if (!found) {
             add_reason(why, why_size, label, "not found");
             continue;
         }
-        run_probe(path, probe_script, answer, sizeof answer);
+        run_probe(path, probe_script, version, answer, sizeof answer);
         if (strncmp(answer, "ok\t", 3) != 0) {
             add_reason(why, why_size, label, answer + 3);
             continue;
