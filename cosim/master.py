@@ -124,7 +124,8 @@ def signal_changes(signal: Signal, start_time: float, step_size: float, steps: i
 
 
 class _InterruptFlag:
-    """While entered in the main thread, SIGINT sets :attr:`raised` instead of raising KeyboardInterrupt."""
+    """While entered in the main thread, SIGINT sets :attr:`raised` instead of raising KeyboardInterrupt. A
+    process that ignores SIGINT (a campaign's worker: Ctrl-C is its coordinator's) keeps ignoring it."""
 
     def __init__(self) -> None:
         self.raised = False
@@ -135,7 +136,8 @@ class _InterruptFlag:
         self.raised = True
 
     def __enter__(self) -> _InterruptFlag:
-        if threading.current_thread() is threading.main_thread():
+        if (threading.current_thread() is threading.main_thread()
+                and os_signal.getsignal(os_signal.SIGINT) is not os_signal.SIG_IGN):
             self._previous = os_signal.signal(os_signal.SIGINT, self._handle)
             self._installed = True
         return self

@@ -23,7 +23,7 @@ from cosim.results_io import read_run
 from cosim.sweep.campaign import load_campaign, with_runs
 from cosim.sweep.fmus import load_fmus
 from cosim.sweep.runner import build_tasks, run_campaign
-from cosim.sweep.table import CLAIM_COLUMNS, METRIC_COLUMNS, format_cell, read_rows
+from cosim.sweep.table import CLAIM_COLUMNS, METRIC_COLUMNS, ResultsTable, format_cell, read_rows
 from cosim.sweep.worker import release, run_task
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -136,23 +136,57 @@ def test_raising_runs_extends_the_campaign_and_a_changed_one_is_refused(local: t
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_next_invocation_resumes(local: tuple[Path, str], fmus: Path,
                                                                           tmp_path: Path) -> None:
+    """Ctrl-C as a terminal sends it, to the sweep and its workers (the process group), with runs in flight:
+    no interrupted run becomes a row, the resumed table equals the uninterrupted one cell for cell, and so does
+    its summary's count of runs."""
     out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "cosim.cli", "sweep", str(TINY), "--out", str(out), "--workers", "1",
+    command = [sys.executable, "-m", "cosim.cli", "sweep", str(TINY), "--out", str(out), "--workers", "2",
                "--fmu-dir", str(fmus), "-q"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
     deadline = time.monotonic() + 120.0
     while len(read_rows(out / "results.csv")[1]) < 1 and time.monotonic() < deadline:
         time.sleep(0.05)
-    process.send_signal(signal.SIGINT)
+    os.killpg(process.pid, signal.SIGINT)
     stdout, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
     assert re.search(r"interrupted: recording the \d runs already handed to workers", stdout), stdout
-    done = set(rows_by_index(out))
-    assert 1 <= len(done) < 6
-    outcome = run_campaign(load_campaign(TINY), out, fmu_dir=fmus, workers=2, progress=False, report=False,
+    done = rows_by_index(out)
+    assert 1 <= len(done) <= 6
+    assert {index: row for index, row in rows_by_index(local[0]).items() if index in done} == done
+    outcome = run_campaign(load_campaign(TINY), out, fmu_dir=fmus, workers=2, progress=False,
                            echo=lambda _: None)
-    assert set(outcome.kept) == done and sorted(outcome.ran) == sorted(set(range(6)) - done)
-    assert rows_by_index(out) == rows_by_index(local[0])
+    assert set(outcome.kept) == set(done) and sorted(outcome.ran) == sorted(set(range(6)) - set(done))
+    assert_same_campaign(out, local[0])
+
+
+def assert_same_campaign(resumed: Path, uninterrupted: Path) -> None:
+    """The two folders' tables are equal cell for cell (wall times aside), and so are their summaries' counts."""
+    assert rows_by_index(resumed) == rows_by_index(uninterrupted)
+    counts = re.compile(r"\d+ of \d+ runs finished: \d+ ok, \d+ failed")
+    found = counts.findall((resumed / "summary.md").read_text())
+    expected = ["6 of 6 runs finished: 4 ok, 2 failed"]
+    assert found == counts.findall((uninterrupted / "summary.md").read_text()) == expected
+
+
+def test_a_row_recording_an_interrupted_run_is_not_a_result(local: tuple[Path, str], fmus: Path,
+                                                            tmp_path: Path) -> None:
+    """A table with a run recorded as failed by Ctrl-C (as older versions wrote it): resuming runs it again,
+    the summary counts it as not finished, and a new interrupted row is never written."""
+    out = tmp_path / "legacy"
+    shutil.copytree(local[0], out)
+    header, rows = read_rows(out / "results.csv")
+    lines = (out / "results.csv").read_text().splitlines(keepends=True)
+    kept = [line for line in lines if not line.startswith("3,")]
+    cut = rows[3] | {"status": "failed", "reason": "interrupted (Ctrl-C) at t = 4.2 s"}
+    cut |= {name: "" for name in (*METRIC_COLUMNS, *CLAIM_COLUMNS, "meets_claims")}
+    (out / "results.csv").write_text("".join(kept) + ",".join(cut[name] for name in header) + "\n")
+    assert sorted(rows_by_index(out)) == [0, 1, 2, 4, 5]
+    with ResultsTable(out / "results.csv", header) as table:
+        assert not table.append({"index": 3, "status": "interrupted", "reason": "interrupted (Ctrl-C) at t = 1 s"})
+    outcome = run_campaign(load_campaign(TINY), out, fmu_dir=fmus, workers=1, progress=False, echo=lambda _: None)
+    assert outcome.ran == [3] and outcome.kept == [0, 1, 2, 4, 5]
+    assert_same_campaign(out, local[0])
 
 
 def _descendants(pid: int) -> list[int]:

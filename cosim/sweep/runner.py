@@ -7,8 +7,9 @@ Output folder layout::
     results.csv            one row per finished run (see :mod:`cosim.sweep.table`)
     summary.md, summary.png
 
-Ctrl-C cancels the runs not yet handed to a worker, lets the others finish and records them; the next
-invocation resumes.
+Ctrl-C cancels the runs not yet handed to a worker, lets the others finish and records them (the workers
+ignore SIGINT); the next invocation resumes. A run that was stopped all the same is not a result: it gets no
+row, and the next invocation runs it again.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from .fmus import FmuSet, load_fmus
 from .resume import check_manifest
 from .sampling import nominal_values, sample_run
 from .scenario_toml import scenario_toml
-from .table import TABLE_NAME, ResultsTable, table_columns
+from .table import TABLE_NAME, ResultsTable, is_result, table_columns
 from .worker import RunTask, failed_row
 
 DEFAULT_SWEEPS = Path("results") / "sweeps"
@@ -134,6 +135,8 @@ def _execute(tasks: list[RunTask], table: ResultsTable, outcome: CampaignOutcome
             row = engine.result(future)
         except RunLost as error:
             row = failed_row(task, str(error))
+        if not is_result(row):
+            return  # stopped by Ctrl-C: no result, the next invocation runs it again
         outcome.ran.append(task.index)  # first: a Ctrl-C from here on may lose this row, never write it twice
         table.append(row)
         failed += row["status"] == "failed"

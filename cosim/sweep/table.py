@@ -4,7 +4,9 @@ Columns: ``index``, ``status`` (ok or failed), ``reason``, the campaign's drawn 
 :mod:`cosim.metrics` (rad, PWM units, s), one ``claim_*`` column per paper claim (empty where the claim does not
 apply: its metric, NaN, had no samples), ``meets_claims`` (every claim that applies holds) and the run's
 wall time ``seconds``. Floats are written with ``repr``, so they read back as the same doubles; a failed
-run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening.
+run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening. A run stopped
+by Ctrl-C is not a result: it gets no row, and a row an older version wrote for one (``failed``, reason
+``interrupted (Ctrl-C) ...``) is not read, so resuming runs it again and no summary counts it.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ except ImportError:  # pragma: no cover - Windows: no advisory lock
     fcntl = None
 
 TABLE_NAME = "results.csv"
+INTERRUPTED = "interrupted"
+"""The status of a run stopped by Ctrl-C: never written, the run is still to do."""
+_INTERRUPTED_REASON = "interrupted (Ctrl-C)"
 METRIC_COLUMNS = ("steady_max_phi", "steady_max_psi", "transient_max_phi", "transient_max_psi", "rms_phi",
                   "rms_psi", "effort_rms_u_main", "effort_rms_u_tail", "effort_mean_du_main",
                   "effort_mean_du_tail", "steady_seconds")
@@ -54,14 +59,20 @@ def parse_cell(text: str) -> float | bool | None:
     return float(text)
 
 
+def is_result(row: dict[str, Any]) -> bool:
+    """Whether a row is a run's result: not one stopped by Ctrl-C."""
+    return row["status"] != INTERRUPTED and not (
+        row["status"] == "failed" and str(row.get("reason", "")).startswith(_INTERRUPTED_REASON))
+
+
 def read_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
-    """The header and the complete rows of a table, the first row of each run only (a torn last line is
-    left out)."""
+    """The header and the complete result rows of a table, the first of each run only (a torn last line and
+    rows of interrupted runs are left out)."""
     text = Path(path).read_text() if Path(path).is_file() else ""
     reader = csv.DictReader(io.StringIO(text[: text.rfind("\n") + 1]))
     rows, seen = [], set()
     for row in reader:
-        if row["index"] not in seen:
+        if row["index"] not in seen and is_result(row):
             seen.add(row["index"])
             rows.append(row)
     return list(reader.fieldnames or []), rows
@@ -97,9 +108,12 @@ class ResultsTable:
         """Indices of the runs that have a row."""
         return {int(row["index"]) for row in self.rows}
 
-    def append(self, row: dict[str, Any]) -> None:
-        """Write one run's row and sync it to disk."""
+    def append(self, row: dict[str, Any]) -> bool:
+        """Write one run's row and sync it to disk, if it is a result; whether it was written."""
+        if not is_result(row):
+            return False
         self._write([format_cell(row.get(name)) for name in self.columns])
+        return True
 
     def _write(self, cells: list[str]) -> None:
         line = io.StringIO()

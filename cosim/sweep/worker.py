@@ -20,10 +20,11 @@ from typing import Any
 import numpy as np
 
 from ..config_errors import ConfigError
-from ..master import CosimError, Cosimulation
+from ..master import CosimError, Cosimulation, RunInterrupted
 from ..metrics import claim_results, meets_claims, tracking_metrics
 from ..scenario import parse_scenario
 from .fmus import FmuBundle, materialize
+from .table import INTERRUPTED
 
 REUSE = True
 """Reuse each worker's FMU instances across runs (fmi2Reset) rather than instantiate them per run."""
@@ -114,7 +115,8 @@ def divergence(columns: list[str], data: np.ndarray, max_abs_angle: float) -> st
 
 def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict[str, Any]:
     """Run one task; the row has ``status`` 'ok' or 'failed' with its one-line ``reason``, never raises
-    for a failing run."""
+    for a failing run. A run stopped by Ctrl-C has no result: its row has ``status`` 'interrupted', which
+    the coordinator does not record (the next invocation runs it again)."""
     started = time.perf_counter()
     row: dict[str, Any] = {"index": task.index, **task.values}
     try:
@@ -131,6 +133,9 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
             row["meets_claims"] = meets_claims(metrics)
         if not reuse:
             release()
+    except RunInterrupted as error:
+        release()
+        return {"index": task.index, "status": INTERRUPTED, "reason": str(error)}
     except (CosimError, ConfigError) as error:
         reason = str(error)
         release()
