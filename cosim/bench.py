@@ -74,6 +74,11 @@ def _say(text: str) -> None:
     print(text, flush=True)
 
 
+def against_target(figure: str, target: str) -> str:
+    """A measured figure beside its target, with no verdict: speed figures depend on the machine and its load."""
+    return f"{figure} (target {target}; measured here: the figure depends on the machine and its load)"
+
+
 def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario, Path]], repeat: int,
                 progress: bool = True) -> list[float]:
     """Best stepping time (s) of each loop over ``repeat`` rounds, the loops interleaved in every round so
@@ -116,16 +121,14 @@ def run_benchmark(args: argparse.Namespace) -> int:
                                             progress=progress)
         wall = time.perf_counter() - started
     ratio = full / floor
-    verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
-    _say(f"full / floor ratio: {ratio:.2f} (target <= {TARGET_RATIO:g}: {verdict})")
+    _say(f"full / floor ratio: {against_target(f'{ratio:.2f}', f'<= {TARGET_RATIO:g}')}")
     for label, seconds in (("full loop (TrasController + TrasPlant)", full), ("floor (two trivial FMUs)", floor)):
         _say(f"{label}: {seconds / scenario.steps * 1e6:.1f} us per step, real-time factor "
              f"{simulated / seconds:.1f} ({seconds:.2f} s of stepping)")
     rig_ratio = rig_full / full
-    _say(f"paper-rig / paper ratio: {rig_ratio:.2f} (target <= {TARGET_RIG_RATIO:g}: "
-         f"{'met' if rig_ratio <= TARGET_RIG_RATIO else 'NOT met'}), {rig_full / rig.steps * 1e6:.1f} us per step")
-    met = simulated / full >= TARGET_REAL_TIME_FACTOR
-    _say(f"real-time factor target >= {TARGET_REAL_TIME_FACTOR:g}: {'met' if met else 'NOT met'}; "
+    _say(f"paper-rig / paper ratio: {against_target(f'{rig_ratio:.2f}', f'<= {TARGET_RIG_RATIO:g}')}, "
+         f"{rig_full / rig.steps * 1e6:.1f} us per step")
+    _say(f"real-time factor: {against_target(f'{simulated / full:.1f}', f'>= {TARGET_REAL_TIME_FACTOR:g}')}; "
          f"total wall time {wall:.1f} s")
     return 0
 
@@ -163,8 +166,6 @@ def run_tools_benchmark(ssp: Path | None = None) -> int:
     master = per_step.get("fmpy master")
     peers = {label: us for label, us in per_step.items() if label != "fmpy master"}
     if master is not None and peers:
-        verdict = "met" if min(us / master for us in peers.values()) >= TARGET_PEER_SPEEDUP else "NOT met"
-        _say("master speed-up in stepping: " + ", ".join(f"{us / master:.1f}x against {label}"
-                                                          for label, us in peers.items())
-             + f" (target >= {TARGET_PEER_SPEEDUP:g}x: {verdict})")
+        figure = ", ".join(f"{us / master:.1f}x against {label}" for label, us in peers.items())
+        _say(f"master speed-up in stepping: {against_target(figure, f'>= {TARGET_PEER_SPEEDUP:g}x')}")
     return status

@@ -134,6 +134,13 @@ def cmd_other_tools(args: argparse.Namespace) -> int:
         return 1
 
 
+def cmd_info(args: argparse.Namespace) -> int:
+    from .info.variables import find_fmu, variables_table
+
+    sys.stdout.write(variables_table(find_fmu(args.fmu)))
+    return 0
+
+
 def cmd_crosscheck(args: argparse.Namespace) -> int:
     from .cross_check import write_cross_check
 
@@ -243,6 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
     p.set_defaults(handler=cmd_sweep)
+
+    p = sub.add_parser("info", help="every variable of an FMU: causality, unit, range, start, description",
+                       description="List every variable of an FMU as a Markdown table: name, causality, "
+                                   "variability, type, unit, min, max, start value and description.")
+    p.add_argument("fmu", metavar="FMU", help=f"an FMU file, or TrasPlant / TrasController in {LOOKUP_HELP}")
+    p.set_defaults(handler=cmd_info)
 
     p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
     p.set_defaults(handler=cmd_env)

@@ -107,7 +107,7 @@ def check_time_grid(scenario: Scenario) -> None:
     t_max = max(abs(scenario.start_time), abs(scenario.stop_time))
     if math.ulp(t_max) > GRID_RESOLUTION * scenario.step_size:
         raise ConfigError(
-            f"scenario {scenario.name}: start_time = {scenario.start_time!r} s, stop_time = {scenario.stop_time!r} s "
+            f"{scenario.origin}: start_time = {scenario.start_time!r} s, stop_time = {scenario.stop_time!r} s "
             f"with step_size = {scenario.step_size!r} s: at |t| = {t_max:g} s a double resolves only "
             f"{math.ulp(t_max):.3g} s, so the time grid would not advance (limit: {GRID_RESOLUTION:g} step_size)")
 
@@ -216,13 +216,13 @@ class Cosimulation:
             for signal in scenario.signals:
                 if signal.target.component == node.name:
                     if signal.target.variable in names:
-                        raise ConfigError(f"scenario {scenario.name}: signal to {signal.target} "
+                        raise ConfigError(f"{scenario.origin}: signal to {signal.target} "
                                           "targets an input that a connection already feeds")
                     names.append(signal.target.variable)
             for name in names:
                 variable = node.instance.variable(name)
                 if variable.causality != "input":
-                    raise ConfigError(f"scenario {scenario.name}: {node.name}.{name} is not an input")
+                    raise ConfigError(f"{scenario.origin}: {node.name}.{name} is not an input")
             node.inputs = node.instance.real_port(names) if names else None
             node.feeds = []
             node.signals = []

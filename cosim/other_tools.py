@@ -314,7 +314,7 @@ def run_master_jacobi(ssp: Path, stop_time: float | None = None, names: tuple[st
     scenario = Scenario(name=_parameter_set(experiment) or Path(ssp).stem, description=f"{ssp} in Jacobi mode",
                         stop_time=experiment.stop_time if stop_time is None else stop_time,
                         start_time=experiment.start_time, step_size=experiment.step_size, coupling="jacobi",
-                        start_values=experiment.start_values)
+                        start_values=experiment.start_values, source=Path(ssp).name)
     with tempfile.TemporaryDirectory(prefix="tras_ssp_fmus_") as fmu_dir:
         with open_archive(ssp) as archive:
             for entry in archive.namelist():

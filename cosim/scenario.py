@@ -47,7 +47,8 @@ class Signal:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete, checked scenario."""
+    """A complete, checked scenario. ``source`` is the file it was read from (``paper.toml``,
+    ``run-00003.toml``): every error about the scenario starts with it (:attr:`origin`)."""
 
     name: str
     description: str
@@ -57,6 +58,12 @@ class Scenario:
     coupling: str = "gauss-seidel"
     start_values: dict[str, dict[str, Any]] = field(default_factory=dict)
     signals: tuple[Signal, ...] = ()
+    source: str = field(default="", compare=False)
+
+    @property
+    def origin(self) -> str:
+        """What errors about this scenario start with: its file's name (its name if it was made in code)."""
+        return self.source or self.name
 
     @property
     def steps(self) -> int:
@@ -124,7 +131,7 @@ def parse_scenario(data: dict[str, Any], where: str, default_name: str) -> Scena
     return Scenario(
         name=safe_name(data, where, default_name), description=str(data.get("description", "")),
         stop_time=stop, start_time=start, step_size=step, coupling=coupling,
-        start_values={c: dict(v) for c, v in start_values.items()}, signals=tuple(signals),
+        start_values={c: dict(v) for c, v in start_values.items()}, signals=tuple(signals), source=where,
     )
 
 
@@ -140,7 +147,7 @@ def read_named_toml(name_or_path: str | Path, folder: Path, kind: str) -> tuple[
         path = folder / f"{path.name}.toml"
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
-        raise ConfigError(f"{kind} {str(name_or_path)!r}: no such file or built-in {kind} ({known})")
+        raise ConfigError(f"{name_or_path}: no such file or built-in {kind} ({known})")
     return path, read_toml(path)
 
 

@@ -21,10 +21,10 @@ SETTABLE = ("parameter", "input")
 
 def check_scenario(scenario: Scenario, variables: Mapping[str, Mapping[str, Any]]) -> None:
     """Check ``scenario`` against ``variables`` (fmpy model variables by name, by component name)."""
-    where = f"scenario {scenario.name}"
+    where = scenario.origin
     for component, values in scenario.start_values.items():
-        settable = {name: v for name, v in _component(variables, component, f"{where}: key 'start_values."
-                                                      f"{component}'").items() if v.causality in SETTABLE}
+        key = f"{where}: key 'start_values.{component}'"
+        settable = {name: v for name, v in _component(variables, component, key).items() if v.causality in SETTABLE}
         for name, value in values.items():
             key = f"{where}: key 'start_values.{component}.{name}'"
             if name not in settable:
@@ -43,7 +43,7 @@ def check_scenario(scenario: Scenario, variables: Mapping[str, Mapping[str, Any]
 
 def _component(variables: Mapping[str, Mapping[str, Any]], name: str, key: str) -> Mapping[str, Any]:
     if name not in variables:
-        raise ConfigError(f"{key}: no such component (the system has {', '.join(variables)})")
+        raise ConfigError(f"{key}: no such component {name!r} (the system has {', '.join(variables)})")
     return variables[name]
 
 

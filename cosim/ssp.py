@@ -110,7 +110,7 @@ def read_experiment(ssp: Path) -> SspExperiment:
 def ssp_files(fmu_dir: Path, system: SystemDescription, scenario: Scenario) -> dict[str, bytes]:
     """The archive's entries by name: the SSD, one SSV per component with start values, the FMUs."""
     if scenario.signals:
-        raise ConfigError(f"scenario {scenario.name}: an SSP parameter set cannot carry signals; "
+        raise ConfigError(f"{scenario.origin}: an SSP parameter set cannot carry signals; "
                           "only start values are exported")
     models = {}
     for component in system.components:

@@ -1,9 +1,10 @@
 """The tuning targets on the paper scenario (60 s, controller on at 5 s), in a plain-Python loop at 1 ms.
 
-Steady state is every sample after t_on outside [move start, move end + 3 s] of every move of either axis;
-the rest after t_on is transient. The paper reports at most 0.02 rad steady-state error on both axes and
-0.25 rad (azimuth) and 0.1 rad (pitch) transient error; the controller must stay within half of those on
-the nominal plant and on a perturbed one. ``docs/controller-design.md`` quotes these numbers.
+Steady state is the reports' (:func:`cosim.metrics.steady_state_mask`): both references constant for 3 s, the
+activation at t_on counting as a change; the rest after t_on is transient. The paper reports at most
+0.02 rad steady-state error on both axes and 0.25 rad (azimuth) and 0.1 rad (pitch) transient error; the
+controller must stay within half of those on the nominal plant and on a perturbed one.
+``docs/controller-design.md`` quotes these numbers.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from fmu_controller.controller import ControllerConfig, ControllerCore
+from cosim.metrics import steady_state_mask
+from fmu_controller.controller import PAPER_PHI_MOVES, PAPER_PSI_MOVES, ControllerConfig, ControllerCore
+from fmu_controller.reference import ReferenceGenerator
 from fmu_plant.parameters import DEFAULTS
 from fmu_plant.plant import PlantConfig, PlantCore
 
@@ -54,22 +57,20 @@ def closed_loop(plant_config: PlantConfig, disturbance: tuple[float, float, floa
     core = ControllerCore(config, plant.phi_m, plant.psi_m)
     n = round(DURATION / TS)
     t = np.arange(n) * TS
-    log = np.empty((n, 4))
+    log = np.empty((n, 6))
     for k in range(n):
         if disturbance is not None and t[k] >= disturbance[0]:
             plant.tau_dist_phi, plant.tau_dist_psi = disturbance[1:]
         core.sample(t[k], plant.phi_m, plant.psi_m)
-        log[k] = (plant.phi - core.phi_ref, plant.psi - core.psi_ref, core.u_main, core.u_tail)
+        log[k] = (plant.phi - core.phi_ref, plant.psi - core.psi_ref, core.u_main, core.u_tail, core.phi_ref,
+                  core.psi_ref)
         plant.u_main, plant.u_tail = core.u_main, core.u_tail
         plant.advance(TS)
     on = t >= config.t_on
-    steady = on.copy()
-    for move in config.phi_moves + config.psi_moves:
-        if move.used:
-            steady &= (t < move.start) | (t > move.end + 3.0)
+    steady = steady_state_mask(t, [log[:, 4], log[:, 5]], config.t_on)
     transient = on & ~steady
     error = np.abs(log[:, :2])
-    pwm_steps = np.diff(log[on, 2:], axis=0)
+    pwm_steps = np.diff(log[on, 2:4], axis=0)
     return Tracking(*error[steady].max(axis=0), *error[transient].max(axis=0), *pwm_steps.std(axis=0))
 
 
@@ -100,3 +101,18 @@ def test_the_pwm_does_not_chatter(case: str, request: pytest.FixtureRequest) -> 
 def test_the_nominal_plant_tracks_to_about_an_encoder_count(nominal: Tracking) -> None:
     count = 2 * np.pi / DEFAULTS.encoder_counts
     assert max(nominal.steady_phi, nominal.steady_psi, nominal.transient_phi, nominal.transient_psi) < count
+
+
+def test_the_steady_windows_are_the_design_notes() -> None:
+    """docs/controller-design.md: 27-31 s, 41-42 s and 57-60 s, 8 s in all (the reports' 8.0 s); the single
+    samples at 20 s and 50 s, where a move starts exactly 3 s after the last ended, add 2 ms."""
+    reference = ReferenceGenerator(PAPER_PHI_MOVES, PAPER_PSI_MOVES)
+    reference.start(0.0, -0.491)
+    t = np.arange(round(DURATION / TS) + 1) * TS
+    phi, _, _, psi, _, _ = np.array([reference.evaluate(time) for time in t]).T
+    steady = steady_state_mask(t, [phi, psi], ControllerConfig().t_on)
+    edges = np.flatnonzero(np.diff(np.r_[0, steady.astype(int), 0]))
+    windows = [(round(t[a], 3), round(t[b - 1], 3)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    assert [w for w in windows if w[1] - w[0] >= 0.5] == [(27.0, 31.0), (41.0, 42.0), (57.0, 60.0)]
+    assert [w for w in windows if w[1] - w[0] < 0.5] == [(20.0, 20.0), (50.0, 50.0)]
+    assert round(np.count_nonzero(steady[:-1]) * TS, 1) == 8.0

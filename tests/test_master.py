@@ -201,7 +201,7 @@ def test_a_start_value_of_another_type_is_a_one_line_error(cosim: Cosimulation, 
     scenario = load_scenario("paper").with_start_values(component, {name: value})
     with pytest.raises(ConfigError) as error:
         cosim.initialize(scenario)
-    assert str(error.value) == f"scenario paper: key 'start_values.{component}.{name}': {reason}"
+    assert str(error.value) == f"paper.toml: key 'start_values.{component}.{name}': {reason}"
 
 
 def test_whole_numbers_stay_valid_start_values(cosim: Cosimulation) -> None:
@@ -216,10 +216,10 @@ def test_whole_numbers_stay_valid_start_values(cosim: Cosimulation) -> None:
 @pytest.mark.parametrize(("change", "message"), [
     ({"start_values": {"plant": {"psi0": 0.1}}}, "key 'start_values.plant.psi0': plant has no parameter or input "
                                                  "of that name; did you mean 'psi_0' or 'dpsi_0' or 'phi_0'?"),
-    ({"start_values": {"plnat": {"psi_0": 0.1}}}, "key 'start_values.plnat': no such component (the system has "
-                                                  "controller, plant)"),
+    ({"start_values": {"plnat": {"psi_0": 0.1}}}, "key 'start_values.plnat': no such component 'plnat' (the "
+                                                  "system has controller, plant)"),
     ({"signals": [{"to": "nosuch.tau", "times": [0.0], "values": [1.0]}]},
-     "key 'signals[0].to': no such component (the system has controller, plant)"),
+     "key 'signals[0].to': no such component 'nosuch' (the system has controller, plant)"),
     ({"signals": [{"to": "plant.nonexistent", "times": [0.0], "values": [1.0]}]},
      "key 'signals[0].to': plant has no input 'nonexistent'"),
     ({"signals": [{"to": "plant.tau_dist_ph", "times": [0.0], "values": [1.0]}]},
@@ -232,7 +232,34 @@ def test_an_unknown_target_is_a_one_line_error_with_the_closest_names(cosim: Cos
     scenario = parse_scenario({"stop_time": 1.0} | change, "x.toml", "x")  # signals were silently ignored
     with pytest.raises(ConfigError) as error:
         cosim.initialize(scenario)
-    assert str(error.value) == f"scenario x: {message}"
+    assert str(error.value) == f"x.toml: {message}"
+
+
+SIGNAL = "\n[[signals]]\nto = '{}'\ntimes = [0.0]\nvalues = [0.0]"
+EVERY_KIND = {
+    "read": "stop_time = = 1",
+    "parsed": "stop_time = 1\ncoupling = 'sideways'",
+    "start value": "stop_time = 1\n[start_values.plant]\npsi0 = 0.1",
+    "component": "stop_time = 1" + SIGNAL.format("nosuch.tau"),
+    "connected input": "stop_time = 1" + SIGNAL.format("plant.u_main"),
+    "time grid": "start_time = 1e300\nstop_time = 2e300",
+}
+"""Scenario files broken at each stage that checks them: reading, parsing, the FMUs' variables, the master."""
+
+
+@pytest.mark.parametrize("stage", list(EVERY_KIND))
+def test_every_scenario_error_starts_with_the_files_name(stage: str, fmus: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "broken.toml"
+    path.write_text(EVERY_KIND[stage])
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmus), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("tras-cosim: error: broken.toml: ") and err.count("\n") == 1, err
+
+
+def test_a_missing_scenario_file_is_named_first(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "nosuch.toml", "-q"]) == 1
+    assert capsys.readouterr().err.startswith("tras-cosim: error: nosuch.toml: no such file or built-in scenario (")
 
 
 @pytest.mark.parametrize("name", ["/abs/dir", "../../../x", "a/b", ".hidden", "-rf", "", "x" * 101, 42])

@@ -18,6 +18,7 @@ import resource
 import statistics
 import time
 
+from ..bench import against_target
 from ..master import Cosimulation
 from .campaign import load_campaign, with_runs
 from .engines import LocalEngine, available_cores
@@ -124,8 +125,7 @@ def run_sweep_benchmark(args: argparse.Namespace) -> int:
         print(f"  {workers} worker{'s' * (workers > 1)}: {RUNS} runs in {seconds:.1f} s = {60.0 * RUNS / seconds:.1f} "
               f"runs/min (best round; {startup[workers]:.1f} s to start the pool and warm each worker with one run)")
     efficiency = statistics.median(paired)
-    verdict = "meets" if efficiency >= TARGET_EFFICIENCY else "misses"
-    print(f"  scaling efficiency at 2 workers: {100.0 * efficiency:.1f} % ({verdict} the "
-          f"{100.0 * TARGET_EFFICIENCY:.0f} % target), the median of the rounds' "
+    figure = against_target(f"{100.0 * efficiency:.1f} %", f">= {100.0 * TARGET_EFFICIENCY:.0f} %")
+    print(f"  scaling efficiency at 2 workers: {figure}, the median of the rounds' "
           + ", ".join(f"{100.0 * e:.1f} %" for e in paired) + f"; from the best rates {50.0 * best[1] / best[2]:.1f} %")
     return 0

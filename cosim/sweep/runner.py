@@ -27,7 +27,7 @@ from .errors import RunLost
 from .fmus import FmuSet, load_fmus
 from .resume import check_manifest
 from .sampling import nominal_values, sample_run
-from .scenario_toml import scenario_toml
+from .scenario_toml import run_file_name, scenario_toml
 from .table import TABLE_NAME, ResultsTable, is_result, table_columns
 from .worker import RunTask, failed_row
 
@@ -53,7 +53,7 @@ class CampaignOutcome:
 
 def run_file(out_dir: Path, index: int) -> Path:
     """Where run ``index``'s scenario file is."""
-    return Path(out_dir) / RUNS_DIR / f"run-{index:05d}.toml"
+    return Path(out_dir) / RUNS_DIR / run_file_name(index)
 
 
 def recipe(out_dir: Path, index: int, fmu_dir: Path | None = None) -> str:

@@ -14,6 +14,11 @@ from ..scenario import Scenario
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
+def run_file_name(index: int) -> str:
+    """The name of run ``index``'s scenario file in a campaign's ``runs/`` folder."""
+    return f"run-{index:05d}.toml"
+
+
 def scenario_data(scenario: Scenario) -> dict[str, Any]:
     """The scenario as the TOML table :func:`cosim.scenario.parse_scenario` accepts."""
     return {

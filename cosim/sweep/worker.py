@@ -24,6 +24,7 @@ from ..master import CosimError, Cosimulation, RunInterrupted
 from ..metrics import claim_results, meets_claims, tracking_metrics
 from ..scenario import parse_scenario
 from .fmus import FmuBundle, materialize
+from .scenario_toml import run_file_name
 from .table import INTERRUPTED
 
 REUSE = True
@@ -121,7 +122,7 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
     row: dict[str, Any] = {"index": task.index, **task.values}
     try:
         fmu_dir = materialize(fmus) if isinstance(fmus, FmuBundle) else Path(fmus)
-        scenario = parse_scenario(tomllib.loads(task.scenario_toml), f"run {task.index}", f"run-{task.index}")
+        scenario = parse_scenario(tomllib.loads(task.scenario_toml), run_file_name(task.index), f"run-{task.index}")
         cosim = _cosimulation(fmu_dir, reuse)
         result = cosim.run(scenario)
         reason = divergence(result.columns, result.data, task.max_abs_angle)

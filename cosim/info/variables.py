@@ -1,0 +1,61 @@
+"""Every variable an FMU declares, as a Markdown table: name, causality, variability, type, unit, range, start
+value and description, read from the FMU's ``modelDescription.xml`` (with fmpy)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from ..config_errors import ConfigError
+from ..paths import LOOKUP_HELP, artifacts_dir
+
+COLUMNS = ("name", "causality", "variability", "type", "unit", "min", "max", "start", "description")
+NONE = "-"
+"""The cell of an attribute the variable does not declare."""
+
+
+def find_fmu(name_or_path: str) -> Path:
+    """An FMU file by path, or by model or file name (``TrasPlant``, ``TrasPlant.fmu``) in the FMU folder."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    folder = artifacts_dir()
+    for candidate in (folder / path.name, folder / f"{path.name}.fmu"):
+        if candidate.is_file():
+            return candidate
+    known = ", ".join(sorted(p.stem for p in folder.glob("*.fmu"))) or "none"
+    raise ConfigError(f"{name_or_path}: no such FMU file, nor an FMU of that name in {folder} ({known}; "
+                      f"the folder is the first of {LOOKUP_HELP})")
+
+
+def _cell(value: object) -> str:
+    text = NONE if value is None or value == "" else str(value)
+    return text.replace("|", "\\|")
+
+
+def read_fmu(fmu: Path):
+    """The FMU's model description (fmpy); a one-line ConfigError if the file is not a readable FMU."""
+    try:
+        return read_model_description(str(fmu))
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for a file that is not an FMU
+        raise ConfigError(f"{fmu}: not a readable FMU ({type(error).__name__}: {error})") from None
+
+
+def variable_rows(fmu: Path) -> list[dict[str, str]]:
+    """One row per variable of ``fmu``, in the modelDescription's order, keyed by :data:`COLUMNS`."""
+    rows = []
+    for v in read_fmu(fmu).modelVariables:
+        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        rows.append(dict(zip(COLUMNS, map(_cell, (v.name, v.causality, v.variability, v.type, unit, v.min, v.max,
+                                                   v.start, v.description)), strict=True)))
+    return rows
+
+
+def variables_table(fmu: Path) -> str:
+    """The Markdown table of :func:`variable_rows`, led by the model's name, variable count and description."""
+    md, rows = read_fmu(fmu), variable_rows(fmu)
+    lines = [f"{md.modelName} ({fmu}): {len(rows)} variables. {md.description or ''}".rstrip(), "",
+             "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines += ["| " + " | ".join(row[c] for c in COLUMNS) + " |" for row in rows]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,25 @@
+"""What ``tras-cosim bench`` prints about its speed targets: each figure beside its target and a note that the
+figure depends on the machine, never a verdict that reads as a failure (the timings are replaced here: a
+benchmark is a measurement, which no test runs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cosim import bench
+from cosim.cli import main
+
+
+def test_each_target_is_printed_with_the_figure_and_no_verdict(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(bench, "build_floor", lambda fmu_dir, work: (None, tmp_path))
+    monkeypatch.setattr(bench, "_time_loops", lambda loops, repeat, progress=True: [3.0, 1.0, 4.5])  # s
+    assert main(["bench", "-q", "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    note = "measured here: the figure depends on the machine and its load"
+    assert f"full / floor ratio: 3.00 (target <= 2; {note})" in out
+    assert f"paper-rig / paper ratio: 1.50 (target <= 1.2; {note})" in out
+    assert f"real-time factor: 20.0 (target >= 25; {note})" in out
+    assert "met" not in out.replace("measured", "")
