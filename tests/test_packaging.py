@@ -187,3 +187,18 @@ def test_build_on_an_installed_package_writes_to_the_user_cache(installed: Path,
     assert not (empty / "artifacts").exists()
     for name in ARTIFACTS:  # the installed sources (data files included) rebuild the released artifacts
         assert archive_contents((cache / name).read_bytes()) == archive_contents(before[name]), name
+
+
+def test_the_declared_pythons_are_the_tested_ones() -> None:
+    """requires-python starts at the version the FMUs record (find_python.MIN_PYTHON), and the classifiers name
+    exactly the minor versions .ci/run gives a lane or the suite: 3.11, 3.12 and 3.13."""
+    import tomllib
+
+    from cosim.fmi_front.find_python import MIN_PYTHON
+
+    project = tomllib.loads((PROJECT_ROOT / "pyproject.toml").read_text())["project"]
+    assert project["requires-python"] == ">=" + ".".join(map(str, MIN_PYTHON))
+    versions = sorted(c.rsplit(" :: ", 1)[1] for c in project["classifiers"]
+                      if c.startswith("Programming Language :: Python :: 3.1"))
+    ci = (PROJECT_ROOT / ".ci" / "run").read_text()
+    assert versions == ["3.11", "3.12", "3.13"] and "for minor in 3.11 3.12 3.13; do" in ci
