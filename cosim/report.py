@@ -10,6 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .control_figures.figures import CONTROL_FIGURES, envelope, spike_note, write_control_figures  # noqa: E402
+from .control_figures.layout import finish as _finish  # noqa: E402
 from .metrics import (  # noqa: E402
     METRIC_DEFINITIONS,
     PAPER_CLAIMS,
@@ -35,32 +37,24 @@ def _axes(title: str, rows: int = 1):
     return fig, axes[:, 0]
 
 
-def _finish(fig, axes, run: RunData, path: Path, note: str = "") -> None:
-    for ax in axes:
-        ax.set_xlim(run["time"][0], run["time"][-1])
-        ax.axvline(run.t_on, color="0.6", lw=0.8, ls=":")
-        ax.grid(True, lw=0.3)
-        ax.legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("time t in s")
-    if note:
-        fig.text(0.01, 0.01, note, fontsize=7, wrap=True, va="bottom")
-    fig.tight_layout(rect=(0, 0.08 if note else 0, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def write_figures(run: RunData) -> list[Path]:
-    """The six figures, as PNG files in the run's folder."""
+    """The six figures of the paper and Figs. 12-14 (:mod:`cosim.control_figures`), as PNG files in the run's
+    folder."""
     t, out = run["time"], run.folder
     paths = [out / name for name, _ in FIGURES]
     for (axis, label), path, (_, title) in zip((("phi", "azimuth"), ("psi", "pitch")), paths[:2], FIGURES[:2],
                                                strict=True):
-        fig, (ax,) = _axes(title)
+        fig, (ax, zoom) = _axes(title, 2)
         ax.plot(t, run[f"controller.{axis}_ref"], "k--", lw=1.0, label=f"desired {label} {axis}_d")
         ax.plot(t, run[f"plant.{axis}"], lw=1.0, label=f"{label} {axis} (true)")
         ax.plot(t, run[f"plant.{axis}_m"], lw=0.6, alpha=0.6, label=f"{label} {axis}_m (encoder)")
         ax.set_ylabel(f"{axis} in rad")
-        _finish(fig, [ax], run, path)
+        active = t >= run.t_on  # the error panel: where the curves above coincide
+        for name, width, text in ((f"plant.{axis}_m", 0.5, "encoder"), (f"plant.{axis}", 0.9, "true")):
+            zoom.plot(*envelope(t[active], (run[name] - run[f"controller.{axis}_ref"])[active] * 1e3), lw=width,
+                      label=f"{axis} - {axis}_d ({text})")
+        zoom.set_ylabel("error in mrad")
+        _finish(fig, [ax, zoom], run, path)
 
     fig, axes = _axes(FIGURES[2][1], 2)
     active = t >= run.t_on  # before t_on the "reference" is just the measured pose
@@ -108,7 +102,7 @@ def write_figures(run: RunData) -> list[Path]:
             ax.plot(t, injected, "k--", lw=1.0, label=f"injected torque on {axis}")
         ax.set_ylabel("torque in N.m")
     _finish(fig, axes, run, paths[5], figure_notes(run).get(FIGURES[5][0], ""))
-    return paths
+    return paths + write_control_figures(run)
 
 
 def encoder_count(run: RunData) -> float:
@@ -145,7 +139,7 @@ def figure_notes(run: RunData) -> dict[str, str]:
         note += (f" This plant differs from the model in {', '.join(differences)}, so the gap between the "
                  "estimate and the injected torque is that model error, lumped into z_hat as intended; it is "
                  "not an observer error.")
-    notes[FIGURES[5][0]] = note
+    notes[FIGURES[5][0]] = " ".join(filter(None, (note, spike_note(run))))
     return notes
 
 
@@ -236,7 +230,8 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
     lines += [f"- {line}" for line in METRIC_DEFINITIONS]
     lines += ["", "## Figures", ""]
     notes = figure_notes(run)
-    for name, title in FIGURES:
+    drawn = [(name, title) for name, title in CONTROL_FIGURES if (run.folder / name).is_file()]
+    for name, title in (*FIGURES, *drawn):
         lines += [f"![{title}]({name})", ""]
         if name in notes:
             lines += [f"*{title.split(':')[0]}:* {notes[name]}", ""]
