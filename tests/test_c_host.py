@@ -26,11 +26,13 @@ BAD_PARAMETER = "m_m"
 
 
 def bare_environment(**extra: str) -> dict[str, str]:
-    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder (which
-    may hold the distribution's python3: the interpreter recorded at build time is tried before it)."""
+    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder and the
+    folder of this Python's base interpreter (the FMU finds python3.11 or python3 there; the tools' folder may
+    hold the distribution's, which it finds first)."""
     environment = {k: v for k, v in os.environ.items()
                    if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "TRAS_COSIM_PYTHON", "VIRTUAL_ENV")}
-    environment["PATH"] = str(Path(shutil.which("true") or "/bin/true").parent)
+    base = Path(os.path.realpath(getattr(sys, "_base_executable", sys.executable))).parent
+    environment["PATH"] = os.pathsep.join([str(Path(shutil.which("true") or "/bin/true").parent), str(base)])
     return {**environment, **extra}
 
 
