@@ -179,3 +179,37 @@ def test_without_python_on_path_every_candidate_is_named(host: Path, unpacked: d
     empty.mkdir()
     line = no_python_found(host, unpacked["TrasController"], bare_environment(PATH=str(empty)))
     assert "none fits: python3.11 on PATH: not found; python3 on PATH: not found." in line
+
+
+OLD_HOST = """
+import ctypes, sys
+from xml.etree import ElementTree as ET
+folder, model = sys.argv[1], sys.argv[2]
+guid = ET.parse(folder + "/modelDescription.xml").getroot().get("guid").encode()
+LOGGER = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+class Callbacks(ctypes.Structure):
+    _fields_ = [("logger", LOGGER), ("allocate", ctypes.c_void_p), ("free", ctypes.c_void_p),
+                ("step_finished", ctypes.c_void_p), ("environment", ctypes.c_void_p)]
+logged = []
+logger = LOGGER(lambda env, name, status, category, message: logged.append(message.decode()))
+front = ctypes.CDLL(f"{folder}/binaries/linux64/{model}.so")
+front.fmi2Instantiate.restype = ctypes.c_void_p
+instance = front.fmi2Instantiate(b"old", 1, guid, f"file://{folder}/resources".encode(),
+                                 ctypes.byref(Callbacks(logger=logger)), 0, 0)
+print(instance is None, logged[-1] if logged else "")
+"""
+
+
+def test_a_python_host_older_than_the_fmu_needs_is_named(unpacked: dict[str, Path]) -> None:
+    """A host process already running Python 3.10 (pyenv's, where the machine has it) loads the front with
+    ctypes: the front cannot start another Python there, and says which one runs and what it needs."""
+    old = next(iter(sorted(Path(os.environ.get("PYENV_ROOT", Path.home() / ".pyenv")).glob("versions/3.10.*"))), None)
+    if old is None or not (old / "bin" / "python3.10").is_file():
+        pytest.skip("no Python 3.10 here (pyenv) to play an old host")
+    folder = unpacked["TrasPlant"]
+    done = subprocess.run([str(old / "bin" / "python3.10"), "-c", OLD_HOST, str(folder), "TrasPlant"],
+                          capture_output=True, text=True, env=bare_environment(), timeout=120)
+    assert done.returncode == 0, done.stderr
+    refused, message = done.stdout.rstrip("\n").split(" ", 1)
+    assert refused == "True" and "none fits: the Python running in this process is 3.10, older than 3.11" in message
+    assert done.stderr.strip() == message
