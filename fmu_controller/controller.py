@@ -1,6 +1,6 @@
 """The TRAS controller without FMI: EKF, integral sliding mode control, inverse thrust map, references.
 
-One call of :meth:`ControllerCore.sample` is one sample at time t (s), in the order of issue 3:
+One call of :meth:`ControllerCore.sample` is one sample at time t (s), in this order:
 
 1. the EKF corrects its estimate with the encoder angles;
 2. the control law computes the thrusts from the corrected estimate, disturbances included;
@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmu_plant.parameters import (
+from fmu_plant.model.parameters import (
     DEFAULTS,
     MIN_TIME_STEP,
     ROTOR_DEFAULTS,
@@ -30,11 +30,10 @@ from fmu_plant.parameters import (
     RotorConstants,
     TrasParameters,
 )
-from fmu_plant.plant import ROTOR_MODELS
-from fmu_plant.refusal import StepRefused
-from fmu_plant.rotor import lag_problems
-from fmu_plant.thrust import VENDOR_TABLES
-from fmu_plant.tras_model import TrasModel
+from fmu_plant.model.refusals import StepRefused
+from fmu_plant.model.rotor import ROTOR_MODELS, lag_problems
+from fmu_plant.model.thrust import VENDOR_TABLES
+from fmu_plant.model.tras_model import TrasModel
 
 from .actuation import RotorSpeedActuation, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
@@ -52,7 +51,7 @@ MIN_SAMPLE_TIME = MIN_TIME_STEP
 """s: the shortest sample time T_s."""
 MAX_SAMPLES_PER_STEP = 100_000
 """Samples one communication step may hold: a step of 100 s at the default 1 ms sample time, longer than
-the 60 s experiment; at about 50 us per sample (measured), at most about 5 s of work per step."""
+the 60 s experiment, so that the work of one call stays bounded."""
 MAX_COVARIANCE = 1e12
 """The largest entry of Q, R and P_0 (squared SI units): a standard deviation of 10^6 rad, rad/s or N.m
 already says 'unknown', and far larger ones overflow the EKF's products."""
@@ -176,7 +175,7 @@ GRID_TOLERANCE = 1e-6
 
 
 def check_sample_count(step_size: float, T_s: float) -> None:
-    """A :class:`~fmu_plant.refusal.StepRefused` naming both values if a communication step of
+    """A :class:`~fmu_plant.model.refusals.StepRefused` naming both values if a communication step of
     ``step_size`` (s) holds more than :data:`MAX_SAMPLES_PER_STEP` samples of ``T_s`` (s). Called before
     any list of sample times is built."""
     samples = step_size / T_s
@@ -227,9 +226,10 @@ class ControllerCore:
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
                                         (phi_m0, 0.0, psi_m0, 0.0, 0.0, 0.0))
         self.law = IntegralSlidingMode(
-            model, config.T_s, config.alpha_phi1, config.alpha_phi0, config.alpha_psi1, config.alpha_psi0,
-            config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min,
-            self.warnings)
+            model, config.T_s, alpha_phi1=config.alpha_phi1, alpha_phi0=config.alpha_phi0,
+            alpha_psi1=config.alpha_psi1, alpha_psi0=config.alpha_psi0, eta_phi=config.eta_phi,
+            eta_psi=config.eta_psi, epsilon_phi=config.epsilon_phi, epsilon_psi=config.epsilon_psi,
+            cos_psi_min=config.cos_psi_min, warnings=self.warnings)
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False
