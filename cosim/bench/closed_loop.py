@@ -28,6 +28,7 @@ from ..common.paths import artifacts_dir
 from ..run.master import Cosimulation
 from ..system.description import Component, SystemDescription, load_system
 from ..system.scenario import Scenario, load_scenario
+from .targets import against_target
 
 
 def build_floor(fmu_dir: Path, work: Path) -> tuple[SystemDescription, Path]:
@@ -72,11 +73,6 @@ TARGET_PEER_SPEEDUP = 2.0
 
 def _say(text: str) -> None:
     print(text, flush=True)
-
-
-def against_target(figure: str, target: str) -> str:
-    """A measured figure beside its target, with no verdict: speed figures depend on the machine and its load."""
-    return f"{figure} (target {target}; measured here: the figure depends on the machine and its load)"
 
 
 def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario, Path]], repeat: int,

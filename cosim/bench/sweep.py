@@ -23,7 +23,7 @@ from ..sweep.engines import LocalEngine, available_cores
 from ..sweep.fmus import FmuSet, load_fmus
 from ..sweep.runner import build_tasks
 from ..sweep.worker import RunTask, release, run_task
-from .closed_loop import against_target
+from .targets import against_target
 
 CAMPAIGN = "robust-200"
 RUNS = 12

@@ -57,7 +57,7 @@ def test_committed_artifact_matches_the_sources(built: Path, name: str) -> None:
 BUILD_ELSEWHERE = """
 import sys
 from pathlib import Path
-from cosim.fmu_build import build_all
+from cosim.build.fmu_builder import build_all
 import cosim
 assert Path(cosim.__file__).is_relative_to(sys.argv[1]), cosim.__file__
 build_all(Path(sys.argv[2]))
