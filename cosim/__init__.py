@@ -6,7 +6,9 @@
 - ``run/``: the master, its stepping plan, FMU instances, recording, ``run.json``, the loop without FMI;
 - ``analysis/``: metrics and reports;
 - ``tools/``: libcosim, ECOS, the cross-check material, the C host environment;
-- ``sweep/``: Monte Carlo campaigns; ``bench/``: the benchmarks; ``cli.py``: the command line.
+- ``sweep/``: Monte Carlo campaigns;
+- ``identify/``: the plant's identification from an open-loop experiment, through the plant FMU;
+- ``bench/``: the benchmarks; ``cli.py``: the command line.
 
 ``build/`` and ``run/`` never import each other; only ``cli.py`` knows ``argparse``
 (``tests/unit/test_layers.py`` checks both).

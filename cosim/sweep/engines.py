@@ -43,9 +43,10 @@ COORDINATOR_POLL = 0.5
 """s between checks that the coordinator lives, where the system cannot notify its exit (no pidfd)."""
 
 
-def _init_worker(coordinator: int) -> None:
-    """Worker initialiser: Ctrl-C is the coordinator's to handle (it lets running runs finish), and the
-    worker ends with the coordinator (process id ``coordinator``)."""
+def init_worker(coordinator: int) -> None:
+    """Worker initialiser of the process pools a coordinator runs (a campaign's, the identification's): Ctrl-C
+    is the coordinator's to handle (it lets running runs finish), and the worker ends with the coordinator
+    (process id ``coordinator``)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_after, args=(coordinator,), name="coordinator-watch", daemon=True).start()
 
@@ -81,7 +82,7 @@ class LocalEngine:
         method = "forkserver" if "forkserver" in methods else "spawn"
         self.fmu_dir = fmus.folder.resolve()
         self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(method),
-                                        initializer=_init_worker, initargs=(os.getpid(),))
+                                        initializer=init_worker, initargs=(os.getpid(),))
         self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
 
     def submit(self, task: RunTask) -> Any:

@@ -26,11 +26,13 @@ def scenario_data(scenario: Scenario) -> dict[str, Any]:
     }
 
 
-def _key(name: str) -> str:
+def toml_key(name: str) -> str:
+    """``name`` as a TOML key: bare where TOML allows it, else quoted."""
     return name if _BARE_KEY.match(name) else json.dumps(name)
 
 
-def _value(value: Any) -> str:
+def toml_value(value: Any) -> str:
+    """A boolean, integer, float (``repr``: read back as the same double), string or list as a TOML value."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -40,7 +42,7 @@ def _value(value: Any) -> str:
     if isinstance(value, str):
         return json.dumps(value)
     if isinstance(value, list):
-        return "[" + ", ".join(_value(v) for v in value) + "]"
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
@@ -48,11 +50,11 @@ def scenario_toml(scenario: Scenario, header: str = "") -> str:
     """The scenario file's text, with ``header`` (one or more lines) as a leading comment."""
     data = scenario_data(scenario)
     lines = [f"# {line}" for line in header.splitlines()]
-    lines += [f"{_key(k)} = {_value(data[k])}" for k in
+    lines += [f"{toml_key(k)} = {toml_value(data[k])}" for k in
               ("name", "description", "start_time", "stop_time", "step_size", "coupling")]
     for component, values in data["start_values"].items():
-        lines += ["", f"[start_values.{_key(component)}]"]
-        lines += [f"{_key(name)} = {_value(value)}" for name, value in values.items()]
+        lines += ["", f"[start_values.{toml_key(component)}]"]
+        lines += [f"{toml_key(name)} = {toml_value(value)}" for name, value in values.items()]
     for signal in data["signals"]:
-        lines += ["", "[[signals]]"] + [f"{k} = {_value(v)}" for k, v in signal.items()]
+        lines += ["", "[[signals]]"] + [f"{k} = {toml_value(v)}" for k, v in signal.items()]
     return "\n".join(lines) + "\n"

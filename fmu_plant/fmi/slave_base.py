@@ -17,7 +17,10 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
 - a step whose outputs are not finite (the model diverged) returns fmi2Discard naming the output and the
   time, and keeps the outputs of the last good step; a message about a divergence says "diverged" (the
   master reports such a stop as a divergence);
-- any other failure inside a step is logged with its reason and also returns fmi2Discard.
+- any other failure inside a step is logged with its reason and also returns fmi2Discard;
+- an FMU state of another shape (another FMU's, another format, forged) is logged as an error naming the
+  problem when it is deserialized or set, and nothing is restored (the front returns fmi2Error); a state
+  restores everything a later step depends on, and checks no input (the step that uses them does).
 
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
 references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
@@ -30,7 +33,9 @@ Python call, doStep, instead of three.
 from __future__ import annotations
 
 import ctypes
+import json
 import math
+import sys
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
 from typing import Any, ClassVar
@@ -172,6 +177,19 @@ class _Accessors:
             return names
 
 
+POSITIVE_MIN = sys.float_info.min
+"""The declared ``min`` of a parameter that must be positive: FMI cannot say that a bound is excluded, so the
+smallest value accepted is declared, the smallest normal double (2.2250738585072014e-308). Below it the
+declared range refuses the subnormals too."""
+
+STATE_FORMAT = 1
+"""The format version of the FMU state's content (the dict of :meth:`DeclaredSlave._get_fmu_state`)."""
+
+
+class StateRefused(ValueError):
+    """An FMU state this slave cannot restore: the message names the problem."""
+
+
 SHARE_VR = 0x7FFFFF00
 """The first of the three value references the C front uses to offer its buffer (no variable has them)."""
 SHARE_ACK = -1.0
@@ -292,8 +310,14 @@ class DeclaredSlave(Fmi2Slave):
         raise NotImplementedError
 
     def build_core(self) -> list[str]:
-        """Build the core from the parameter attributes; return the problems found (empty when valid)."""
+        """Build the core from the parameter attributes; return the problems found (empty when valid). The
+        inputs may be anything here (a restored state's may be non-finite): :meth:`initial_input_problems`
+        checks the ones initialisation uses."""
         raise NotImplementedError
+
+    def initial_input_problems(self) -> list[str]:
+        """The inputs that initialisation uses and cannot take, each as 'input name = value: reason'."""
+        return []
 
     def step(self, current_time: float, step_size: float) -> None:
         """Advance the core over one communication step; raise :class:`SlaveFailure` to discard it."""
@@ -369,7 +393,7 @@ class DeclaredSlave(Fmi2Slave):
         parameter out of range may ask for unbounded work (a thrust table of 2**31 points)."""
         declared = self.range_problems()
         if not declared:
-            return self.build_core()
+            return self.build_core() + self.initial_input_problems()
         found = self.core_config().problems()
         covered = {problem.split(" = ", 1)[0] for problem in found}
         return found + [problem for problem in declared if problem.split(" = ", 1)[0] not in covered]
@@ -431,23 +455,105 @@ class DeclaredSlave(Fmi2Slave):
             if not math.isfinite(value):
                 raise SlaveFailure(f"output {name} = {value!r} at t = {time:.6g} s: {self.divergence()}")
 
+    # --- FMU states: the whole state, and nothing restored that this slave did not save --------------------
     def _get_fmu_state(self) -> dict[str, Any]:
-        state: dict[str, Any] = {"variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
-                                 "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
-                                 "initialized": self.initialized, "in_initialization": self.in_initialization,
-                                 "failure": self.failure}
-        if self.initialized and self.failure is None:
-            state["core"] = self.core.snapshot()
-        return state
+        """Everything a later step depends on: the variables (inputs and outputs included), the attributes in
+        ``STATE_ATTRIBUTES``, the initialisation flags, the failure that makes every step Discard, and the core.
+        A failure to take it is logged as an error (the front then returns fmi2Error), never raised."""
+        try:
+            state: dict[str, Any] = {
+                "format": STATE_FORMAT, "model": type(self).__name__,
+                "variables": {v.name: getattr(self, v.name) for v in self.VARIABLES},
+                "attributes": {name: getattr(self, name) for name in self.STATE_ATTRIBUTES},
+                "initialized": self.initialized, "in_initialization": self.in_initialization,
+                "failure": self.failure}
+            if self.initialized and self.failure is None:
+                state["core"] = self.core.snapshot()
+            return state
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.log(f"the FMU state could not be taken: {type(error).__name__}: {error}", Fmi2Status.error)
+            return {"refused": "taken when the slave could not save its state"}
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        for name, value in (state["variables"] | state.get("attributes", {})).items():
-            setattr(self, name, value)
-        self.initialized, self.failure = state["initialized"], state["failure"]
-        self.in_initialization = state.get("in_initialization", False)
-        self.initial_outputs_stale = True
-        if "core" in state:
-            if self.build_core():
-                self.failure = "restored state has invalid parameters"
-            else:
+        """Restore a state of :meth:`_get_fmu_state`, whole or not at all: a state of another shape is logged as
+        an error naming the problem (the front then returns fmi2Error) and leaves the slave as it was. Inputs
+        are not checked here: the step that uses them does that, as it would have in the saved instance."""
+        kept, published = dict(self.__dict__), self._published[:]
+        try:
+            self.state_problem(state)
+            for name, value in (state["variables"] | state["attributes"]).items():
+                setattr(self, name, value)
+            self.initialized, self.failure = state["initialized"], state["failure"]
+            self.in_initialization = state["in_initialization"]
+            self.initial_outputs_stale = True
+            if "core" in state:
+                problems = self.build_core()
+                if problems:
+                    raise StateRefused(self.refusal("its parameters are invalid: " + "; ".join(problems)))
                 self.core.restore(state["core"])
+        except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
+            self.__dict__.clear()
+            self.__dict__.update(kept)
+            self._published[:] = published
+            reason = error if isinstance(error, StateRefused) else self.refusal(f"{type(error).__name__}: {error}")
+            self.log(f"{reason}; nothing was restored", Fmi2Status.error)
+
+    @classmethod
+    def refusal(cls, problem: str) -> str:
+        """The message refusing a state for ``problem``."""
+        return f"the FMU state is not one of {cls.__name__}'s, format {STATE_FORMAT}: {problem}"
+
+    @classmethod
+    def state_problem(cls, state: Any) -> None:
+        """A :class:`StateRefused` naming the first way in which ``state`` is not a state of this slave class."""
+        if not isinstance(state, dict):
+            raise StateRefused(cls.refusal(f"it is {type(state).__name__}, not a dict"))
+        if "refused" in state:
+            raise StateRefused(str(state["refused"]))  # a refusal of _fmu_state_from_bytes, already a sentence
+        if state.get("format") != STATE_FORMAT or state.get("model") != cls.__name__:
+            raise StateRefused(cls.refusal(f"it is format {state.get('format')!r} of {state.get('model')!r}"))
+        for key in ("initialized", "in_initialization"):
+            if not isinstance(state.get(key), bool):
+                raise StateRefused(cls.refusal(f"{key} = {state.get(key)!r}: must be true or false"))
+        if not (state.get("failure") is None or isinstance(state["failure"], str)):
+            raise StateRefused(cls.refusal(f"failure = {state['failure']!r}: must be null or a string"))
+        expected = {"format", "model", "variables", "attributes", "initialized", "in_initialization", "failure"}
+        if state["initialized"] and state.get("failure") is None:
+            expected.add("core")
+        if set(state) != expected:
+            raise StateRefused(cls.refusal(f"its keys are {sorted(state)}, expected {sorted(expected)}"))
+        variables, attributes = state["variables"], state["attributes"]
+        if not isinstance(variables, dict) or set(variables) != {v.name for v in cls.VARIABLES}:
+            raise StateRefused(cls.refusal("its variables are not this FMU's"))
+        for var in cls.VARIABLES:
+            value = variables[var.name]
+            kind = {"Boolean": (bool,), "Integer": (int,), "Real": (int, float)}[var.type_name]
+            if not isinstance(value, kind) or (var.type_name != "Boolean" and isinstance(value, bool)):
+                raise StateRefused(cls.refusal(f"{var.name} = {value!r}: must be {var.type_name.lower()}"))
+        if not isinstance(attributes, dict) or set(attributes) != set(cls.STATE_ATTRIBUTES):
+            raise StateRefused(cls.refusal(f"its attributes are not {list(cls.STATE_ATTRIBUTES)}"))
+        if "core" in state and not isinstance(state["core"], dict):
+            raise StateRefused(cls.refusal("its core state is not a dict"))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        """JSON (shortest round-trip reprs: every double comes back bit for bit; NaN and infinities too); a
+        refusal of :meth:`_fmu_state_from_bytes` as a NUL byte and its reason, which no JSON begins with (the
+        C front refuses such a deserialized state with that reason)."""
+        if "refused" in state:
+            return b"\0" + str(state["refused"]).encode("utf-8", "replace")
+        return json.dumps(state).encode("utf-8")
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        """The state of :meth:`_fmu_state_to_bytes` if it has the shape of one of this class (checked here:
+        pythonfmu calls this on the class), or a refusal naming the problem: never an exception (pythonfmu
+        would make it fmi2Fatal). :meth:`_set_fmu_state` refuses a refusal too, in any host."""
+        try:
+            parsed = json.loads(state.decode("utf-8"))
+            cls.state_problem(parsed)
+            return parsed
+        except StateRefused as problem:
+            return {"refused": str(problem)}
+        except Exception as error:  # noqa: BLE001 - not JSON, too deep, ...: refused, never raised
+            return {"refused": cls.refusal(f"its bytes are no JSON: {type(error).__name__}: {error}")}

@@ -2,8 +2,8 @@
 FMU's binary with dlopen and nothing exported (no LD_PRELOAD, PYTHONHOME, PYTHONPATH or TRAS_COSIM_PYTHON;
 PATH cut to the folder of the basic tools), so the FMU's own front finds and starts Python. It runs what
 the FMU Compliance Checker runs (``-k cs -h 0.001 -s 10``: its added-up clock takes a 10 001st step),
-every misuse of the FMI API with its expected status, and a short run under valgrind memcheck, which must
-report nothing and exit 0."""
+every misuse of the FMI API with its expected status (broken FMU states included), fmi2Fatal on a copy of the
+FMU whose Python step raises, and a short run under valgrind memcheck, which must report nothing and exit 0."""
 
 from __future__ import annotations
 
@@ -102,6 +102,25 @@ def test_every_misuse_gets_its_status_and_the_host_survives(host: Path, unpacked
     assert "fmi2DoStep: not allowed in state Terminated" in done.stderr
     assert f"fmi2SetReal: value reference 4294967295 is not a variable of {model}" in done.stderr
     assert f"invalid parameters: {BAD_PARAMETER} = -1.0" in done.stderr
+    assert "fmi2DeSerializeFMUstate: the bytes' CRC32 is" in done.stderr
+
+
+FORCED_FATAL = '        raise BaseException("a fatal error forced by the test")  # no slave catches it\n'
+"""The line put first into the slave base's do_step, in a copy of an FMU (the front is the same binary)."""
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_after_fmi2fatal_every_call_is_fatal_and_nothing_reaches_python(host: Path, unpacked: dict[str, Path],
+                                                                         model: str, tmp_path: Path) -> None:
+    folder = tmp_path / model
+    shutil.copytree(unpacked[model], folder)
+    slave = folder / "resources" / "fmu_plant" / "fmi" / "slave_base.py"
+    head = "    def do_step(self, current_time: float, step_size: float) -> bool:\n"
+    assert head in slave.read_text()
+    slave.write_text(slave.read_text().replace(head, head + FORCED_FATAL))
+    done = run_host(host, folder, model, "fatal", references(folder)["reals"])
+    assert done.returncode == 0 and done.stdout.endswith(" checks, 0 failures\n"), done.stdout + done.stderr
+    assert "a fatal error forced by the test" in done.stderr
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
@@ -114,6 +133,18 @@ def test_valgrind_finds_no_memory_error_from_load_to_exit(host: Path, unpacked: 
     done = run_host(host, unpacked[model], model, "run", "0.02", "0.001", refs["reals"], refs["inputs"],
                     refs["outputs"], prefix=valgrind)
     assert (done.returncode, done.stdout, done.stderr) == (0, "steps 20\n", "")
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_finds_no_memory_error_in_the_misuses_freed_and_made_up_states_included(
+        host: Path, unpacked: dict[str, Path]) -> None:
+    """The front looks a state up in its list before it reads it: a freed or made-up state is never touched."""
+    valgrind = (shutil.which("valgrind"), "--error-exitcode=99", f"--suppressions={SUPPRESSIONS}", "-q")
+    refs = references(unpacked["TrasPlant"])
+    done = run_host(host, unpacked["TrasPlant"], "TrasPlant", "bad", refs["reals"], refs["output"], refs["integer"],
+                    refs["fixed"], refs["fixed"], "-1.0", prefix=valgrind)
+    assert done.returncode == 0 and done.stdout.endswith(" checks, 0 failures\n"), done.stdout + done.stderr
+    assert "==" not in done.stderr  # no valgrind report
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -28,8 +28,9 @@ ROOMS: dict[str, int] = {
     "cosim.analysis": 6,
     "cosim.tools": 7,
     "cosim.sweep": 8,
-    "cosim.bench": 9,
-    "cosim": 10,
+    "cosim.identify": 9,
+    "cosim.bench": 10,
+    "cosim": 11,
 }
 """Rooms (package prefixes, the longest one that matches a module is its room) and their ranks."""
 
