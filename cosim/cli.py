@@ -1,9 +1,9 @@
 """``tras-cosim``: the INTECO twin rotor (TRAS) and its ISMC + EKF controller as two FMI 2.0 FMUs.
 
-Without a command it is the README's one-liner: build both FMUs and the SSP, validate them, run the main
-scenarios into ``results/``, and write each scenario's report and figures and ``results/REPORT.md``.
-Errors are one line on stderr and a non-zero exit status; nothing computed is lost (the results stay on
-disk).
+Without a command it is the README's one-liner: build both FMUs and the SSP, validate them, write the
+cross-check material again where the build folder has it for other FMUs, run the main scenarios into
+``results/``, and write each scenario's report and figures and ``results/REPORT.md``. Errors are one line
+on stderr and a non-zero exit status; nothing computed is lost (the results stay on disk).
 """
 
 from __future__ import annotations
@@ -163,6 +163,13 @@ def cmd_other_tools(args: argparse.Namespace) -> int:
         return 1
 
 
+def cmd_info(args: argparse.Namespace) -> int:
+    from .tools.info.variables import find_fmu, variables_table
+
+    sys.stdout.write(variables_table(find_fmu(args.fmu)))
+    return 0
+
+
 def cmd_crosscheck(args: argparse.Namespace) -> int:
     from .tools.cross_check import write_cross_check
 
@@ -177,12 +184,15 @@ def cmd_default(args: argparse.Namespace) -> int:
     from .common.paths import build_dir
     from .run.master import run_scenario
     from .system.scenario import load_scenario
+    from .tools.cross_check import refresh_if_stale
 
     fmu_dir = build_dir()
     for path in build_all(fmu_dir):
         print(f"built {path}")
     if cmd_validate(argparse.Namespace(dir=fmu_dir)):
         return 1
+    for folder in refresh_if_stale(fmu_dir / "cross-check", fmu_dir):
+        print(f"cross-check material refreshed for the FMUs just built: {folder}")
     folders = []
     for name in MAIN_SCENARIOS:
         scenario = load_scenario(name)
@@ -281,6 +291,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP)
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
     p.set_defaults(handler=cmd_sweep)
+
+    p = sub.add_parser("info", help="every variable of an FMU: causality, unit, range, start, description",
+                       description="List every variable of an FMU as a Markdown table: name, causality, "
+                                   "variability, type, unit, min, max, start value and description.")
+    p.add_argument("fmu", metavar="FMU", help=f"an FMU file, or TrasPlant / TrasController in {LOOKUP_HELP}")
+    p.set_defaults(handler=cmd_info)
 
     p = sub.add_parser("env", help="exports a C/C++ FMI host needs to load the FMUs: eval \"$(tras-cosim env)\"")
     p.set_defaults(handler=cmd_env)

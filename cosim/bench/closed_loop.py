@@ -26,6 +26,7 @@ from ..run.master import Cosimulation
 from ..system.description import Component, SystemDescription, load_system
 from ..system.scenario import Scenario, load_scenario
 from .floor import build_floor_fmu
+from .targets import against_target
 
 
 def build_floor(fmu_dir: Path, work: Path) -> tuple[SystemDescription, Path]:
@@ -106,24 +107,21 @@ def run_benchmark(repeat: int = 3, progress: bool = True) -> int:
              ("paper-rig", None, fmu_dir, rig, tmp / "rig")], repeat, progress=progress)
         wall = time.perf_counter() - started
     ratio = compiled / interpreted
-    _say(f"compiled / interpreted: {ratio:.2f} (target <= {TARGET_COMPILED_RATIO:g}: "
-         f"{'met' if ratio <= TARGET_COMPILED_RATIO else 'NOT met'})")
+    _say(f"compiled / interpreted: {against_target(f'{ratio:.2f}', f'<= {TARGET_COMPILED_RATIO:g}')}")
     per_step = {label: seconds / scenario.steps * 1e6 for label, seconds in
                 (("compiled", compiled), ("interpreted", interpreted), ("floor", floor))}
     for label, what in (("compiled", "full loop, compiled cores"), ("interpreted", "full loop, interpreted cores"),
                         ("floor", "floor (our FMUs, trivial cores)")):
         seconds = {"compiled": compiled, "interpreted": interpreted, "floor": floor}[label]
-        _say(f"{what}: {per_step[label]:.1f} us per step, real-time factor {simulated / seconds:.1f}")
+        _say(f"{what}: {per_step[label]:.1f} us per step, real-time factor {simulated / seconds:.1f} "
+             f"({seconds:.2f} s of stepping)")
     _say(f"the models' own cost (full - floor): compiled {per_step['compiled'] - per_step['floor']:.1f} us, "
          f"interpreted {per_step['interpreted'] - per_step['floor']:.1f} us per step")
-    us = per_step["compiled"]
-    verdict = "met" if us <= TARGET_STEP_US else "NOT met"
-    stretch = "met" if us <= STRETCH_STEP_US else "not met"
-    _say(f"full loop target <= {TARGET_STEP_US:g} us per step: {verdict} (stretch {STRETCH_STEP_US:g} us: {stretch})")
+    us, target = per_step["compiled"], f"<= {TARGET_STEP_US:g} us, stretch {STRETCH_STEP_US:g} us"
+    _say(f"full loop, compiled cores: {against_target(f'{us:.1f} us per step', target)}")
     rig_ratio = rig_full / compiled
-    _say(f"paper-rig / paper ratio: {rig_ratio:.2f} (target <= {TARGET_RIG_RATIO:g}: "
-         f"{'met' if rig_ratio <= TARGET_RIG_RATIO else 'NOT met'}), {rig_full / rig.steps * 1e6:.1f} us per step; "
-         f"total wall time {wall:.1f} s")
+    _say(f"paper-rig / paper ratio: {against_target(f'{rig_ratio:.2f}', f'<= {TARGET_RIG_RATIO:g}')}, "
+         f"{rig_full / rig.steps * 1e6:.1f} us per step; total wall time {wall:.1f} s")
     return 0
 
 
@@ -160,8 +158,6 @@ def run_tools_benchmark(ssp: Path | None = None) -> int:
     master = per_step.get("fmpy master")
     peers = {label: us for label, us in per_step.items() if label != "fmpy master"}
     if master is not None and peers:
-        verdict = "met" if min(us / master for us in peers.values()) >= TARGET_PEER_SPEEDUP else "NOT met"
-        _say("master speed-up in stepping: " + ", ".join(f"{us / master:.1f}x against {label}"
-                                                          for label, us in peers.items())
-             + f" (target >= {TARGET_PEER_SPEEDUP:g}x: {verdict})")
+        figure = ", ".join(f"{us / master:.1f}x against {label}" for label, us in peers.items())
+        _say(f"master speed-up in stepping: {against_target(figure, f'>= {TARGET_PEER_SPEEDUP:g}x')}")
     return status

@@ -9,9 +9,14 @@ RUNS_DIR = "runs"
 """The folder of the run files inside a campaign's output folder."""
 
 
+def run_file_name(index: int) -> str:
+    """The name of run ``index``'s scenario file in the campaign's ``runs/`` folder."""
+    return f"run-{index:05d}.toml"
+
+
 def run_file(out_dir: Path, index: int) -> Path:
     """Where run ``index``'s scenario file is."""
-    return Path(out_dir) / RUNS_DIR / f"run-{index:05d}.toml"
+    return Path(out_dir) / RUNS_DIR / run_file_name(index)
 
 
 def replay_command(out_dir: Path, index: int, fmu_dir: Path | None = None) -> str:

@@ -21,9 +21,11 @@ import numpy as np
 
 from ..analysis.metrics import claim_results, meets_claims, tracking_metrics
 from ..common.errors import ConfigError
-from ..run.master import CosimError, Cosimulation
+from ..run.master import CosimError, Cosimulation, RunInterrupted
 from ..system.scenario import parse_scenario
 from .fmus import FmuBundle, materialize
+from .run_files import run_file_name
+from .table import INTERRUPTED
 
 REUSE = True
 """Reuse each worker's FMU instances across runs (fmi2Reset) rather than instantiate them per run."""
@@ -114,12 +116,13 @@ def divergence(columns: list[str], data: np.ndarray, max_abs_angle: float) -> st
 
 def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict[str, Any]:
     """Run one task; the row has ``status`` 'ok' or 'failed' with its one-line ``reason``, never raises
-    for a failing run."""
+    for a failing run. A run stopped by Ctrl-C has no result: its row has ``status`` 'interrupted', which
+    the coordinator does not record (the next invocation runs it again)."""
     started = time.perf_counter()
     row: dict[str, Any] = {"index": task.index, **task.values}
     try:
         fmu_dir = materialize(fmus) if isinstance(fmus, FmuBundle) else Path(fmus)
-        scenario = parse_scenario(tomllib.loads(task.scenario_toml), f"run {task.index}", f"run-{task.index}")
+        scenario = parse_scenario(tomllib.loads(task.scenario_toml), run_file_name(task.index), f"run-{task.index}")
         cosim = _cosimulation(fmu_dir, reuse)
         result = cosim.run(scenario)
         reason = divergence(result.columns, result.data, task.max_abs_angle)
@@ -131,6 +134,9 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
             row["meets_claims"] = meets_claims(metrics)
         if not reuse:
             release()
+    except RunInterrupted as error:
+        release()
+        return {"index": task.index, "status": INTERRUPTED, "reason": str(error)}
     except (CosimError, ConfigError) as error:
         reason = str(error)
         release()

@@ -28,12 +28,13 @@ BAD_PARAMETER = "m_m"
 
 
 def bare_environment(**extra: str) -> dict[str, str]:
-    """The environment without what a plain pythonfmu FMU needs (libpython preloaded), PATH cut to the basic
-    tools' folder (which may hold the distribution's python3: the interpreter recorded at build time is tried
-    before it)."""
+    """The environment without what a pythonfmu FMU used to need, PATH cut to the basic tools' folder and the
+    folder of this Python's base interpreter (the FMU finds python3.11 or python3 there; the tools' folder may
+    hold the distribution's, which it finds first)."""
     environment = {k: v for k, v in os.environ.items()
                    if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH", "TRAS_COSIM_PYTHON", "VIRTUAL_ENV")}
-    environment["PATH"] = str(Path(shutil.which("true") or "/bin/true").parent)
+    base = Path(os.path.realpath(getattr(sys, "_base_executable", sys.executable))).parent
+    environment["PATH"] = os.pathsep.join([str(Path(shutil.which("true") or "/bin/true").parent), str(base)])
     return {**environment, **extra}
 
 
@@ -156,19 +157,21 @@ def test_a_masters_inputs_and_outputs_read_back_as_python_has_them(host: Path, u
 
 def test_a_virtual_environments_packages_are_seen(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
     """TRAS_COSIM_PYTHON names a virtual environment's interpreter: its site-packages are on the embedded
-    interpreter's path (a sitecustomize there records the process that imported it)."""
+    interpreter's path (a .pth file there, which site runs from that folder only, records the process that read
+    it; a sitecustomize module would be shadowed by a distribution's own, as Debian's)."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", "--system-site-packages", str(venv)], check=True)
     site_packages = next(venv.glob("lib/python3*/site-packages"))
     marker = tmp_path / "imported-by"
-    (site_packages / "sitecustomize.py").write_text(
-        f"import os, sys\nopen({str(marker)!r}, 'a').write(f'{{os.getpid()}} {{sys.prefix}}\\n')\n")
+    (site_packages / "tras_marker.pth").write_text(
+        f"import os, sys; open({str(marker)!r}, 'a').write(f'{{os.getpid()}} {{sys.prefix}}\\n')\n")
     folder = unpacked["TrasController"]
     done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
                     environment=bare_environment(TRAS_COSIM_PYTHON=str(venv / "bin" / "python")))
     assert done.returncode == 0, done.stderr
-    prefixes = {line.split()[1] for line in marker.read_text().splitlines()}
-    assert prefixes == {str(venv)} and len(marker.read_text().splitlines()) == 2  # the probe, then the FMU
+    readers = {tuple(line.split(maxsplit=1)) for line in marker.read_text().splitlines()}
+    assert {prefix for _, prefix in readers} == {str(venv)}
+    assert len({pid for pid, _ in readers}) == 2  # the probe, then the FMU in the host (site may read a .pth twice)
 
 
 def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path: Path) -> None:
@@ -181,13 +184,65 @@ def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path
         assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10\n", ""), model
 
 
+def no_python_found(host: Path, folder: Path, environment: dict[str, str]) -> str:
+    """Instantiate where no interpreter fits: the front's one line, which it writes to stderr itself (for hosts
+    that show no FMI log) and to the FMI logger (the host prints that as ``[INSTANCE status 3] MESSAGE``)."""
+    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
+                    environment=environment)
+    assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
+    logged = [line for line in done.stderr.splitlines() if line.startswith("[")]
+    written = [line for line in done.stderr.splitlines() if not line.startswith("[")]
+    assert len(written) == 1 and len(logged) == 1 and logged[0].endswith(f" status 3] {written[0]}"), done.stderr
+    assert written[0].startswith("fmi2Instantiate: TrasController needs Python 3.11 or newer")
+    assert written[0].endswith("Set TRAS_COSIM_PYTHON to such a Python, or install what is missing")
+    return written[0]
+
+
 def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path, unpacked: dict[str, Path],
                                                                       tmp_path: Path) -> None:
     missing = tmp_path / "nowhere" / "bin" / "python"
-    folder = unpacked["TrasController"]
-    done = run_host(host, folder, "TrasController", "run", "0.01", "0.001", references(folder)["reals"],
-                    environment=bare_environment(TRAS_COSIM_PYTHON=str(missing)))
-    lines = done.stderr.splitlines()
-    assert done.returncode == 1 and "fmi2Instantiate returned NULL" in done.stdout
-    assert len(lines) == 1 and f"TRAS_COSIM_PYTHON ({missing}): not found" in lines[0]
-    assert "Set TRAS_COSIM_PYTHON to such a Python" in lines[0]
+    line = no_python_found(host, unpacked["TrasController"], bare_environment(TRAS_COSIM_PYTHON=str(missing)))
+    assert f"none fits: TRAS_COSIM_PYTHON ({missing}): not found." in line
+
+
+def test_without_python_on_path_every_candidate_is_named(host: Path, unpacked: dict[str, Path],
+                                                         tmp_path: Path) -> None:
+    """The FMU records the version it needs, not a path: with no Python on PATH nothing is found."""
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    line = no_python_found(host, unpacked["TrasController"], bare_environment(PATH=str(empty)))
+    assert "none fits: python3.11 on PATH: not found; python3 on PATH: not found." in line
+
+
+OLD_HOST = """
+import ctypes, sys
+from xml.etree import ElementTree as ET
+folder, model = sys.argv[1], sys.argv[2]
+guid = ET.parse(folder + "/modelDescription.xml").getroot().get("guid").encode()
+LOGGER = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+class Callbacks(ctypes.Structure):
+    _fields_ = [("logger", LOGGER), ("allocate", ctypes.c_void_p), ("free", ctypes.c_void_p),
+                ("step_finished", ctypes.c_void_p), ("environment", ctypes.c_void_p)]
+logged = []
+logger = LOGGER(lambda env, name, status, category, message: logged.append(message.decode()))
+front = ctypes.CDLL(f"{folder}/binaries/linux64/{model}.so")
+front.fmi2Instantiate.restype = ctypes.c_void_p
+instance = front.fmi2Instantiate(b"old", 1, guid, f"file://{folder}/resources".encode(),
+                                 ctypes.byref(Callbacks(logger=logger)), 0, 0)
+print(instance is None, logged[-1] if logged else "")
+"""
+
+
+def test_a_python_host_older_than_the_fmu_needs_is_named(unpacked: dict[str, Path]) -> None:
+    """A host process already running Python 3.10 (pyenv's, where the machine has it) loads the front with
+    ctypes: the front cannot start another Python there, and says which one runs and what it needs."""
+    old = next(iter(sorted(Path(os.environ.get("PYENV_ROOT", Path.home() / ".pyenv")).glob("versions/3.10.*"))), None)
+    if old is None or not (old / "bin" / "python3.10").is_file():
+        pytest.skip("no Python 3.10 here (pyenv) to play an old host")
+    folder = unpacked["TrasPlant"]
+    done = subprocess.run([str(old / "bin" / "python3.10"), "-c", OLD_HOST, str(folder), "TrasPlant"],
+                          capture_output=True, text=True, env=bare_environment(), timeout=120)
+    assert done.returncode == 0, done.stderr
+    refused, message = done.stdout.rstrip("\n").split(" ", 1)
+    assert refused == "True" and "none fits: the Python running in this process is 3.10, older than 3.11" in message
+    assert done.stderr.strip() == message

@@ -65,6 +65,19 @@ def build_backend(source: Path, hook: str, out: Path) -> Path:
     return out / completed.stdout.strip().splitlines()[-1]
 
 
+def extract_plain(archive: tarfile.TarFile, folder: Path) -> None:
+    """Extract an archive of plain files and folders inside ``folder``: tarfile's ``data`` filter where this
+    Python has it (3.11.4 and newer), else the same refusal of links and paths outside ``folder``, by hand."""
+    if hasattr(tarfile, "data_filter"):
+        archive.extractall(folder, filter="data")
+        return
+    for member in archive.getmembers():
+        name = Path(member.name)
+        if not (member.isfile() or member.isdir()) or name.is_absolute() or ".." in name.parts:
+            raise tarfile.TarError(f"{member.name}: not a plain file or folder inside the archive")
+    archive.extractall(folder)
+
+
 @pytest.fixture(scope="module")
 def sources(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return clean_copy(PROJECT_ROOT, tmp_path_factory.mktemp("clone") / "tras-cosim")
@@ -76,7 +89,7 @@ def wheel(sources: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     work = tmp_path_factory.mktemp("dist")
     sdist = build_backend(sources, "build_sdist", work / "sdist")
     with tarfile.open(sdist) as archive:
-        archive.extractall(work / "unpacked", filter="data")
+        extract_plain(archive, work / "unpacked")
     return build_backend(next((work / "unpacked").iterdir()), "build_wheel", work / "wheel")
 
 
@@ -158,7 +171,7 @@ def test_the_installed_wheel_runs_from_an_empty_folder(installed: Path, empty: P
     assert "report and figures: results/short/report.md" in ran
     report = (empty / "results" / "short" / "report.md").read_text()
     assert "**Verdict: the 2 claims of the paper that apply are all met; the steady-state claims do not apply" in report
-    assert len(list((empty / "results" / "short").glob("fig*.png"))) == 6
+    assert len(list((empty / "results" / "short").glob("fig*.png"))) == 9  # the paper's 6 and Figs. 12-14
 
     listing = in_empty_folder(installed, empty, "tras-cosim", "--help").stdout
     assert f"built-in scenarios: {', '.join(builtin_scenarios())} " in listing
@@ -176,3 +189,18 @@ def test_build_on_an_installed_package_writes_to_the_user_cache(installed: Path,
     assert not (empty / "artifacts").exists()
     for name in ARTIFACTS:  # the installed sources (data files included) rebuild the released artifacts
         assert archive_contents((cache / name).read_bytes()) == archive_contents(before[name]), name
+
+
+def test_the_declared_pythons_are_the_tested_ones() -> None:
+    """requires-python starts at the version the FMUs record (find_python.MIN_PYTHON), and the classifiers name
+    exactly the minor versions .ci/run gives a lane or the suite: 3.11, 3.12 and 3.13."""
+    import tomllib
+
+    from cosim.build.front.find_python import MIN_PYTHON
+
+    project = tomllib.loads((PROJECT_ROOT / "pyproject.toml").read_text())["project"]
+    assert project["requires-python"] == ">=" + ".".join(map(str, MIN_PYTHON))
+    versions = sorted(c.rsplit(" :: ", 1)[1] for c in project["classifiers"]
+                      if c.startswith("Programming Language :: Python :: 3.1"))
+    ci = (PROJECT_ROOT / ".ci" / "run").read_text()
+    assert versions == ["3.11", "3.12", "3.13"] and "for minor in 3.11 3.12 3.13; do" in ci
