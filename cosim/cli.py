@@ -164,7 +164,7 @@ def cmd_default(args: argparse.Namespace) -> int:
         folders.append(out)
     summary, all_met = write_summary(folders, DEFAULT_RESULTS / "REPORT.md")
     print(f"summary: {summary} ({'every scenario meets' if all_met else 'NOT every scenario meets'} "
-          "the paper's claims)")
+          "the paper's claims and the actuation targets)")
     return 0 if all_met else 1
 
 

@@ -127,6 +127,8 @@ def not_applicable_reason(claim: Claim, metrics: dict[str, float]) -> str:
     """Why ``claim`` has no samples in a run with these metrics (only ``settle`` is read)."""
     if claim.window == "steady":
         return f"no window where both references were constant for {metrics['settle']:g} s"
+    if claim.window == "actuation":
+        return "too few samples after t_on + 1 s for the 5 Hz high-pass"
     return "no sample after the controller's activation time t_on"
 
 

@@ -10,12 +10,21 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .actuation_metrics import (  # noqa: E402
+    ACTUATION_CLAIMS,
+    ACTUATION_DEFINITIONS,
+    PWM_LIMIT,
+    actuation_results,
+    actuation_verdict,
+    closed_loop_metrics,
+    overall_verdict,
+)
 from .metrics import (  # noqa: E402
     METRIC_DEFINITIONS,
     PAPER_CLAIMS,
+    Claim,
     claim_results,
     not_applicable_reason,
-    tracking_metrics,
 )
 from .results_io import RunData, read_run  # noqa: E402
 
@@ -79,6 +88,9 @@ def write_figures(run: RunData) -> list[Path]:
     fig, axes = _axes(FIGURES[3][1], 3 if speeds else 2)
     axes[0].plot(t, run["controller.u_main"], lw=0.8, label="u_m main rotor (pitch)")
     axes[0].plot(t, run["controller.u_tail"], lw=0.8, label="u_t tail rotor (azimuth)")
+    for limit in (-PWM_LIMIT, PWM_LIMIT):
+        axes[0].axhline(limit, color="tab:red", lw=0.8, ls="--", label="PWM limits ±1" if limit > 0 else None)
+    axes[0].set_ylim(-1.15 * PWM_LIMIT, 1.15 * PWM_LIMIT)
     axes[0].set_ylabel("PWM (normalised)")
     for (rotor, axis), color in zip((("main", "psi"), ("tail", "phi")), ("C0", "C1"), strict=True):
         axes[1].plot(t, run[f"controller.F_{axis}_cmd"], color=color, lw=0.8, alpha=0.5,
@@ -91,7 +103,7 @@ def write_figures(run: RunData) -> list[Path]:
                          label=f"{rotor} rotor, demanded")
             axes[2].plot(t, run[f"plant.omega_{rotor}"], color=color, lw=1.0, label=f"{rotor} rotor (tachometer)")
         axes[2].set_ylabel("rotor speed in rpm")
-    _finish(fig, axes, run, paths[3])
+    _finish(fig, axes, run, paths[3], figure_notes(run).get(FIGURES[3][0], ""))
 
     fig, axes = _axes(FIGURES[4][1], 2)
     for ax, axis in zip(axes, ("phi", "psi"), strict=True):
@@ -137,6 +149,14 @@ def figure_notes(run: RunData) -> dict[str, str]:
             f"One encoder count is 2π/{counts:g} = {count * 1e3:.2f} mrad. The controller sees each angle only "
             "to within a count, so a steady error that saws within about ± half a count "
             f"(±{count / 2 * 1e3:.2f} mrad, the shaded band) is the sensor's resolution, not a tracking fault.")
+    actuation = closed_loop_metrics(run.columns, run.data, run.t_on)
+    notes[FIGURES[3][0]] = (
+        "After t_on + 1 s the PWM is at a limit (dashed red) "
+        + " and ".join(f"{100 * actuation[f'at_limit_{rotor}']:.1f} % of the time ({rotor})"
+                       for rotor in ("main", "tail"))
+        + "; its RMS above 5 Hz is "
+        + " and ".join(f"{actuation[f'hf_rms_{rotor}']:.3f} ({rotor})" for rotor in ("main", "tail"))
+        + f": actuation {actuation_verdict(actuation)} (targets: at most 1 % and 0.05).")
     differences = model_differences(run)
     note = ("z_phi_hat and z_psi_hat are the EKF's estimates of every torque the controller's nominal model "
             "does not explain: the injected torque plus the effect of any difference between the plant and "
@@ -158,6 +178,26 @@ METRIC_ROWS = (
     ("mean abs. PWM change per sample", "effort_mean_du_tail", "effort_mean_du_main", ".2e"),
 )
 """The report's metric table: label, azimuth metric, pitch metric, format."""
+
+
+ALL_MET = "tracking met, actuation met"
+"""The verdict of a run that meets every claim and target that applies."""
+ACTUATION_ROWS = (
+    ("PWM at a limit (%)", "at_limit", 100.0, ".1f"),
+    ("PWM RMS above 5 Hz", "hf_rms", 1.0, ".3f"),
+    ("PWM total variation (1/s)", "tv", 1.0, ".1f"),
+    ("rotor speed reversals (1/min)", "reversals", 1.0, ".1f"),
+)
+"""The report's actuation table: label, metric name without its rotor, scale, format."""
+
+
+def _claim_number(claim: Claim, value: float) -> str:
+    """A claim's bound or value with its unit: rad for tracking, % for a share at a limit, plain for an RMS."""
+    if math.isnan(value):
+        return "n/a"
+    if claim.window != "actuation":
+        return f"{value:.4f} rad"
+    return f"{100.0 * value:.1f} %" if claim.metric.startswith("at_limit") else f"{value:.3f}"
 
 
 def _verdict(holds: bool | None) -> str:
@@ -212,7 +252,8 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
         lines += [f"**Partial run ({run.status}): {meta.get('reason', '')}.** Everything below covers "
                   f"t = {run['time'][0]:g} s to {run['time'][-1]:g} s of the scenario's {meta['stop_time']:g} s.", ""]
     lines += [
-        f"**Verdict: {verdict_text(metrics)}{' on this part' if run.partial else ''}.**",
+        f"**Verdict: {overall_verdict(metrics)}{' on this part' if run.partial else ''}.** In detail: "
+        f"{verdict_text(metrics)}; the actuation targets are {actuation_verdict(metrics)}.",
         "",
         "| Claim (Butt and Aschemann, Sec. 6) | Paper | Ours | Verdict |",
         "|---|---|---|---|",
@@ -230,10 +271,29 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
         "",
         f"Steady state covers {metrics['steady_seconds']:.1f} s of the run.",
         "",
+        "## Actuation",
+        "",
+        "A tracking result counts only if the actuation behind it is one the rig's motors and power stage can "
+        "take. These targets are this project's, not the paper's.",
+        "",
+        "| Target | Bound | Ours | Verdict |",
+        "|---|---|---|---|",
+    ]
+    for claim, value, holds in actuation_results(metrics):
+        verdict = _verdict(holds) if holds is not None else f"not applicable: {not_applicable_reason(claim, metrics)}"
+        lines.append(f"| {claim.text} | {_claim_number(claim, claim.bound)} | {_claim_number(claim, value)} | "
+                     f"{verdict} |")
+    lines += [
+        "",
+        "| Metric | Main rotor | Tail rotor |",
+        "|---|---|---|",
+        *(f"| {label} | {_metric(scale * metrics[f'{name}_main'], spec)} | "
+          f"{_metric(scale * metrics[f'{name}_tail'], spec)} |" for label, name, scale, spec in ACTUATION_ROWS),
+        "",
         "## Definitions",
         "",
     ]
-    lines += [f"- {line}" for line in METRIC_DEFINITIONS]
+    lines += [f"- {line}" for line in METRIC_DEFINITIONS + ACTUATION_DEFINITIONS]
     lines += ["", "## Figures", ""]
     notes = figure_notes(run)
     for name, title in FIGURES:
@@ -246,7 +306,7 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
 def write_report(folder: Path) -> Path:
     """Figures and ``report.md`` for one results folder; returns the report's path."""
     run = read_run(folder)
-    metrics = tracking_metrics(run.columns, run.data, run.t_on)
+    metrics = closed_loop_metrics(run.columns, run.data, run.t_on)
     write_figures(run)
     path = Path(folder) / "report.md"
     path.write_text(report_text(run, metrics))
@@ -256,14 +316,16 @@ def write_report(folder: Path) -> Path:
 def claims_table(runs: list[tuple[str, dict[str, float]]]) -> list[str]:
     """The Markdown table of several runs (scenario name, metrics) against the paper's claims, one row per
     run: what ``results/REPORT.md`` holds and the README shows."""
-    lines = ["| scenario | " + " | ".join(c.text for c in PAPER_CLAIMS) + " | all that apply met |",
-             "|---|" + "---|" * (len(PAPER_CLAIMS) + 1)]
+    claims = PAPER_CLAIMS + ACTUATION_CLAIMS
+    lines = ["| scenario | " + " | ".join(c.text for c in claims) + " | verdict |",
+             "|---|" + "---|" * (len(claims) + 1)]
     for name, metrics in runs:
-        results = claim_results(metrics)
-        cells = [_value(value, holds, verdict=True) for _, value, holds in results]
-        applying = [holds for _, _, holds in results if holds is not None]
-        verdict = "none applies" if not applying else "yes" if all(applying) else "**no**"
-        lines.append(f"| `{name}` | " + " | ".join(cells) + f" | {verdict} |")
+        cells = [_value(value, holds, verdict=True) for _, value, holds in claim_results(metrics)]
+        cells += ["n/a" if holds is None else f"{_claim_number(claim, value)} ({_verdict(holds)})"
+                  for claim, value, holds in actuation_results(metrics)]
+        verdict = overall_verdict(metrics)
+        cells.append(verdict if verdict == ALL_MET else f"**{verdict}**")
+        lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -274,12 +336,15 @@ def write_summary(folders: list[Path], path: Path) -> tuple[Path, bool]:
     runs = []
     for folder in folders:
         run = read_run(folder)
-        runs.append((run.meta["scenario"], tracking_metrics(run.columns, run.data, run.t_on)))
-    all_met = all(holds is not False for _, metrics in runs for _, _, holds in claim_results(metrics))
+        runs.append((run.meta["scenario"], closed_loop_metrics(run.columns, run.data, run.t_on)))
+    all_met = all(holds is not False for _, metrics in runs
+                  for _, _, holds in claim_results(metrics) + actuation_results(metrics))
     links = ", ".join(f"[{name}]({Path(folder).name}/report.md)" for (name, _), folder in zip(runs, folders,
                                                                                              strict=True))
-    lines = ["# tras-cosim: tracking errors against the paper's claims", "", *claims_table(runs), "",
-             "Values in rad; n/a: the claim does not apply to the run (its window has no samples). "
+    lines = ["# tras-cosim: tracking errors against the paper's claims, and the actuation behind them", "",
+             *claims_table(runs), "",
+             "Tracking errors in rad; the actuation targets (a rig's motors and power stage) from t_on + 1 s; "
+             "n/a: the claim does not apply to the run (its window has no samples). "
              f"Definitions and figures are in each scenario's report: {links}."]
     Path(path).write_text("\n".join(lines) + "\n")
     return Path(path), all_met

@@ -29,6 +29,9 @@ rotor's range.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 from fmu_plant.actuators import saturate
 from fmu_plant.parameters import RotorConstants
 from fmu_plant.rotor import reaction_forces
@@ -79,41 +82,72 @@ class StaticThrustActuation(Actuation):
         return self.maps.tail.force_at_zero, self.maps.main.force_at_zero
 
 
+@dataclass(frozen=True)
+class SpeedLoopTuning:
+    """The tuning of one rotor's speed loop, in 1/s: the loop's ``bandwidth``, the speed observer's
+    ``observer_bandwidth`` (how fast the tachometer corrects the rotor model), and the
+    ``demand_bandwidth`` of the first-order filter on the demanded speed; where the table's thrust-to-speed
+    gain is steeper than ``demand_slope`` (rpm/N, > 0), the filter's bandwidth shrinks in inverse proportion."""
+
+    bandwidth: float
+    observer_bandwidth: float
+    demand_bandwidth: float
+    demand_slope: float
+
+
+def per_sample_gain(bandwidth: float, T_s: float) -> float:
+    """The gain per sample, 1 - exp(-bandwidth T_s), of a first-order filter of ``bandwidth`` (1/s) sampled at
+    ``T_s`` (s): exact for a constant input, and never above 1 however fast the filter."""
+    return -math.expm1(-bandwidth * T_s)
+
+
 class SpeedLoop:
     """The inner speed loop of one rotor, on the controller's own table and nominal rotor gain K (rpm/s).
 
-    It keeps the controller's model of the rotor's speed (``model_speed``, rpm) and whether the tachometer is
-    live: its reading has moved from the one at initialisation (``initial_reading``)."""
+    It keeps the controller's estimate of the rotor's speed (``speed_estimate``, rpm): the rotor model stepped
+    with the PWM applied, corrected towards the tachometer's reading by the observer gain once the tachometer
+    is live (its reading has moved from the one at initialisation, ``initial_reading``); the filtered speed
+    demand (``speed_demand``, rpm)."""
 
-    __slots__ = ("inverse", "K", "bandwidth", "model_speed", "initial_reading", "live")
-    STATE = ("model_speed", "initial_reading", "live")
+    __slots__ = ("inverse", "K", "bandwidth", "observer_gain", "demand_gain", "demand_bandwidth", "demand_slope",
+                 "T_s", "speed_estimate", "speed_demand", "initial_reading", "live")
+    STATE = ("speed_estimate", "speed_demand", "initial_reading", "live")
 
-    def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float, initial_reading: float) -> None:
+    def __init__(self, inverse: InverseThrustMap, K: float, tuning: SpeedLoopTuning, T_s: float,
+                 initial_reading: float) -> None:
         self.inverse = inverse
-        self.K, self.bandwidth = K, bandwidth
-        self.model_speed = inverse.speed_at_zero
+        self.K, self.bandwidth = K, tuning.bandwidth
+        self.observer_gain = per_sample_gain(tuning.observer_bandwidth, T_s)
+        self.demand_gain = per_sample_gain(tuning.demand_bandwidth, T_s)
+        self.demand_bandwidth, self.demand_slope, self.T_s = tuning.demand_bandwidth, tuning.demand_slope, T_s
+        self.speed_estimate = self.speed_demand = inverse.speed_at_zero
         self.initial_reading, self.live = initial_reading, False
 
     def speed(self, reading: float, use_tachometer: bool) -> float:
-        """The speed (rpm) the loop works with: the tachometer's ``reading`` once it is live, else the model's."""
+        """The speed (rpm) the loop works with: the estimate, corrected with the tachometer's ``reading`` once it
+        is live."""
         if use_tachometer and (self.live or reading != self.initial_reading):
             self.live = True
-            return reading
-        return self.model_speed
+            self.speed_estimate += self.observer_gain * (reading - self.speed_estimate)
+        return self.speed_estimate
 
     def command(self, force: float, speed: float) -> tuple[float, float, bool]:
         """(PWM, demanded speed in rpm, demand beyond the rotor's range?) for the thrust ``force`` (N) at the rotor
-        speed ``speed`` (rpm)."""
+        speed ``speed`` (rpm); the speed demand passes the demand filter first."""
         inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
-        speed_demand = inverse.speed_for(force)
-        u = inverse.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
-        return saturate(u), speed_demand, saturated
+        gain = self.demand_gain
+        if self.demand_slope > 0.0:
+            slope = abs(inverse.speed_for.slope_at(force))
+            if slope > self.demand_slope:
+                gain = per_sample_gain(self.demand_bandwidth * self.demand_slope / slope, self.T_s)
+        self.speed_demand += gain * (inverse.speed_for(force) - self.speed_demand)
+        u = inverse.pwm_for_speed(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
+        return saturate(u), self.speed_demand, saturated
 
     def advance_model(self, u: float, T_s: float) -> None:
-        """Step the model's speed over one sample (explicit Euler) with the PWM ``u``, while it is in use."""
-        if not self.live:
-            self.model_speed += T_s * self.K * (u - self.inverse.pwm_for_speed(self.model_speed))
+        """Step the speed estimate over one sample (explicit Euler) with the PWM ``u``."""
+        self.speed_estimate += T_s * self.K * (u - self.inverse.pwm_for_speed(self.speed_estimate))
 
 
 class RotorSpeedActuation(Actuation):
@@ -123,12 +157,12 @@ class RotorSpeedActuation(Actuation):
     UNCONNECTED_AFTER = 1.0
     """s after activation: a tachometer still not live then is reported once in the log."""
 
-    def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, bandwidth_main: float,
-                 bandwidth_tail: float, l_t: float, l_m: float, use_tachometers: bool,
+    def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, main: SpeedLoopTuning,
+                 tail: SpeedLoopTuning, l_t: float, l_m: float, use_tachometers: bool,
                  initial_readings: tuple[float, float], warnings: list[str]) -> None:
         super().__init__(maps)
-        self.main = SpeedLoop(maps.main, nominal.K_main, bandwidth_main, initial_readings[0])
-        self.tail = SpeedLoop(maps.tail, nominal.K_tail, bandwidth_tail, initial_readings[1])
+        self.main = SpeedLoop(maps.main, nominal.K_main, main, T_s, initial_readings[0])
+        self.tail = SpeedLoop(maps.tail, nominal.K_tail, tail, T_s, initial_readings[1])
         self.T_s = T_s
         self.k_react_main, self.k_react_tail = nominal.k_react_main, nominal.k_react_tail
         self.l_t, self.l_m = l_t, l_m
@@ -194,6 +228,6 @@ class RotorSpeedActuation(Actuation):
         super().restore(state)
         for rotor in ("main", "tail"):
             loop = getattr(self, rotor)
-            loop.model_speed, loop.initial_reading = (float(state[f"{rotor}.{name}"])
-                                                      for name in ("model_speed", "initial_reading"))
+            loop.speed_estimate, loop.speed_demand, loop.initial_reading = (
+                float(state[f"{rotor}.{name}"]) for name in ("speed_estimate", "speed_demand", "initial_reading"))
             loop.live = bool(state[f"{rotor}.live"])

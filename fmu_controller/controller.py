@@ -36,12 +36,14 @@ from fmu_plant.rotor import lag_problems
 from fmu_plant.thrust import VENDOR_TABLES
 from fmu_plant.tras_model import TrasModel
 
-from .actuation import RotorSpeedActuation, StaticThrustActuation
+from .actuation import RotorSpeedActuation, SpeedLoopTuning, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
 from .ismc import IntegralSlidingMode
 from .reference import Move, ReferenceGenerator, move_problems
 from .thrust_map import ControllerThrustMaps
 
+SPEED_LOOP_TUNING = ("bandwidth", "observer_bandwidth", "demand_bandwidth", "demand_slope")
+"""The fields of :class:`SpeedLoopTuning`, each a parameter per rotor: ``bandwidth_main``, ..."""
 Q_NAMES = ("q_phi", "q_dphi", "q_psi", "q_dpsi", "q_z_phi", "q_z_psi")
 R_NAMES = ("r_phi", "r_psi")
 P0_NAMES = ("p0_phi", "p0_dphi", "p0_psi", "p0_dpsi", "p0_z_phi", "p0_z_psi")
@@ -92,6 +94,12 @@ class ControllerConfig:
     rotor_constants: RotorConstants = ROTOR_DEFAULTS
     bandwidth_main: float = 10.0
     bandwidth_tail: float = 50.0
+    observer_bandwidth_main: float = 1e9
+    observer_bandwidth_tail: float = 1e9
+    demand_bandwidth_main: float = 1e9
+    demand_bandwidth_tail: float = 1e9
+    demand_slope_main: float = 0.0
+    demand_slope_tail: float = 0.0
     use_tachometers: bool = True
     q_phi: float = 1e-10
     q_dphi: float = 1e-8
@@ -112,8 +120,9 @@ class ControllerConfig:
     ranges: ReferenceRanges = DEFAULTS.ranges
 
     POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                "cos_psi_min", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
-    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
+                "cos_psi_min", "bandwidth_main", "bandwidth_tail", "observer_bandwidth_main", "observer_bandwidth_tail",
+                "demand_bandwidth_main", "demand_bandwidth_tail") + R_NAMES + P0_NAMES
+    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi", "demand_slope_main", "demand_slope_tail") + Q_NAMES
 
     @property
     def q(self) -> tuple[float, ...]:
@@ -129,6 +138,10 @@ class ControllerConfig:
     def p0(self) -> tuple[float, ...]:
         """Diagonal of the initial error covariance P_0, in the squared units of x_e."""
         return tuple(getattr(self, name) for name in P0_NAMES)
+
+    def speed_loop(self, rotor: str) -> SpeedLoopTuning:
+        """The tuning of the ``rotor``'s (main or tail) speed loop, with ``rotor_model = 1``."""
+        return SpeedLoopTuning(*(getattr(self, f"{name}_{rotor}") for name in SPEED_LOOP_TUNING))
 
     @classmethod
     def scalar_names(cls) -> tuple[str, ...]:
@@ -220,8 +233,8 @@ class ControllerCore:
         if config.rotor_model == 1:
             p = config.parameters
             self.actuation: StaticThrustActuation | RotorSpeedActuation = RotorSpeedActuation(
-                self.maps, config.T_s, config.rotor_constants, config.bandwidth_main, config.bandwidth_tail, p.l_t,
-                p.l_m, config.use_tachometers, (omega_main0, omega_tail0), self.warnings)
+                self.maps, config.T_s, config.rotor_constants, config.speed_loop("main"), config.speed_loop("tail"),
+                p.l_t, p.l_m, config.use_tachometers, (omega_main0, omega_tail0), self.warnings)
         else:
             self.actuation = StaticThrustActuation(self.maps)
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,

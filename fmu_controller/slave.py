@@ -91,8 +91,20 @@ def _rotor_parameters() -> tuple[Var, ...]:
     found = [param("rotor_model", _C.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
              param("use_tachometers", _C.use_tachometers, "With rotor_model = 1: the speed loops use the "
                    "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
-    found += [param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
-                    "speed loop, with rotor_model = 1", "1/s", min=0.0) for rotor in ("main", "tail")]
+    for rotor in ("main", "tail"):
+        found += [
+            param(f"bandwidth_{rotor}", getattr(_C, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
+                  "speed loop, with rotor_model = 1", "1/s", min=0.0),
+            param(f"observer_bandwidth_{rotor}", getattr(_C, f"observer_bandwidth_{rotor}"), "Bandwidth at which "
+                  f"the {rotor} tachometer corrects the controller's rotor model (the speed observer), with "
+                  "rotor_model = 1 and use_tachometers", "1/s", min=0.0),
+            param(f"demand_bandwidth_{rotor}", getattr(_C, f"demand_bandwidth_{rotor}"), "Bandwidth of the "
+                  f"first-order filter on the {rotor} rotor's demanded speed, with rotor_model = 1", "1/s", min=0.0),
+            param(f"demand_slope_{rotor}", getattr(_C, f"demand_slope_{rotor}"), "Thrust-to-speed gain of the "
+                  f"{rotor} rotor's table above which the demand filter's bandwidth shrinks in inverse proportion "
+                  "(so thrust demand noise moves the speed demand no more than at this gain); 0 keeps it fixed",
+                  "rpm/N", min=0.0),
+        ]
     found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
 

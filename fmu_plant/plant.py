@@ -41,6 +41,8 @@ MIN_SUBSTEP = MIN_TIME_STEP
 """s: the shortest ``max_substep``."""
 MAX_NOISE_STD = math.pi
 """rad: the largest encoder noise standard deviation; noise beyond half a turn carries no angle."""
+MAX_TACHO_NOISE = 10_000.0
+"""rpm: the largest tachometer noise; beyond the rotors' top speeds (3600 and 6600 rpm) a reading says nothing."""
 _WHOLE_QUANTA = 2.0**52
 """Quanta beyond which quantisation is the identity for doubles."""
 
@@ -61,6 +63,7 @@ class PlantConfig:
     noise_std_phi: float = 0.0
     noise_std_psi: float = 0.0
     noise_seed: int = 0
+    tacho_noise: float = 0.0
     phi_0: float = 0.0
     dphi_0: float = 0.0
     psi_0: float = TrasModel(DEFAULTS.plant).rest_pitch()
@@ -72,15 +75,16 @@ class PlantConfig:
         found = self.parameters.problems()
         found += self.rotor_constants.problems()
         for name in ("thrust_scale_main", "thrust_scale_tail", "tau_main", "tau_tail", "noise_std_phi",
-                     "noise_std_psi", "phi_0", "dphi_0", "psi_0",
-                     "dpsi_0"):
+                     "noise_std_psi", "tacho_noise", "phi_0", "dphi_0", "psi_0", "dpsi_0"):
             value = getattr(self, name)
             if not math.isfinite(value):
                 found.append(f"{name} = {value!r}: must be finite")
-            elif name.startswith(("tau_", "noise_std", "thrust_scale")) and value < 0.0:
+            elif name.startswith(("tau_", "noise_std", "thrust_scale", "tacho_")) and value < 0.0:
                 found.append(f"{name} = {value!r}: must not be negative")
             elif name.startswith("noise_std") and value > MAX_NOISE_STD:
                 found.append(f"{name} = {value!r}: must not exceed pi rad (MAX_NOISE_STD)")
+            elif name == "tacho_noise" and value > MAX_TACHO_NOISE:
+                found.append(f"{name} = {value!r}: must not exceed {MAX_TACHO_NOISE:g} rpm (MAX_TACHO_NOISE)")
         if self.rotor_model not in ROTOR_MODELS:
             found.append(f"rotor_model = {self.rotor_model!r}: must be one of "
                          + "; ".join(f"{k} ({v})" for k, v in ROTOR_MODELS.items()))
@@ -114,7 +118,9 @@ class PlantCore:
     F_phi, F_psi (N) with ``rotor_model = 0``, the rotor speeds omega_tail, omega_main (rpm) with 1.
     Inputs, held over each step: u_main, u_tail (PWM), tau_dist_phi, tau_dist_psi (N.m).
     Outputs after each step: the encoder readings phi_m, psi_m (rad), the thrusts F_phi, F_psi (N) and the
-    rotor speeds omega_main, omega_tail (rpm).
+    tachometer readings omega_main, omega_tail (rpm): the rotor speeds plus optional Gaussian noise of
+    ``tacho_noise`` rpm RMS, drawn from a generator of its own seeded from ``noise_seed`` (so the encoder
+    noise is the same with and without it).
     """
 
     def __init__(self, config: PlantConfig) -> None:
@@ -129,6 +135,7 @@ class PlantCore:
                                              config.tau_main, config.tau_tail)
         self.quantum = 2.0 * math.pi / config.encoder_counts if config.encoder_counts > 0 else 0.0
         self.rng = random.Random(config.noise_seed)
+        self.tacho_rng = random.Random(f"tachometers {config.noise_seed}")
         self.u_main = 0.0
         self.u_tail = 0.0
         self.tau_dist_phi = 0.0
@@ -147,6 +154,10 @@ class PlantCore:
         a_tail, a_main = self.actuator_tail, self.actuator_main
         self.F_phi, self.F_psi = self.actuators.thrusts(a_tail, a_main)
         self.omega_main, self.omega_tail = self.actuators.speeds(self.u_main, self.u_tail, a_tail, a_main)
+        noise = self.config.tacho_noise
+        if noise > 0.0:
+            self.omega_main += self.tacho_rng.gauss(0.0, noise)
+            self.omega_tail += self.tacho_rng.gauss(0.0, noise)
 
     def measure(self) -> tuple[float, float]:
         """Encoder readings (rad): true angle plus optional Gaussian noise, quantised to 2 pi / counts."""
@@ -235,14 +246,16 @@ class PlantCore:
 
     def snapshot(self) -> dict[str, Any]:
         """Everything that determines the future, the noise generator included, as JSON-safe values."""
-        version, internal, gauss_next = self.rng.getstate()
         state = {name: getattr(self, name) for name in self.STATE_FIELDS}
-        state["rng"] = [version, list(internal), gauss_next]
+        for name in ("rng", "tacho_rng"):
+            version, internal, gauss_next = getattr(self, name).getstate()
+            state[name] = [version, list(internal), gauss_next]
         return state
 
     def restore(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`snapshot`."""
         for name in self.STATE_FIELDS:
             setattr(self, name, float(state[name]))
-        version, internal, gauss_next = state["rng"]
-        self.rng.setstate((version, tuple(internal), gauss_next))
+        for name in ("rng", "tacho_rng"):
+            version, internal, gauss_next = state[name]
+            getattr(self, name).setstate((version, tuple(internal), gauss_next))

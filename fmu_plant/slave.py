@@ -8,7 +8,7 @@ from pythonfmu import DefaultExperiment
 
 from .fmi_slave import DeclaredSlave, Var, input_var, output, param
 from .parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
-from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
+from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MAX_TACHO_NOISE, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
 
 _P = DEFAULTS.plant
 _C = PlantConfig()
@@ -68,7 +68,9 @@ class PlantSlave(DeclaredSlave):
               max=MAX_NOISE_STD),
         param("noise_std_psi", 0.0, "Standard deviation of the Gaussian pitch encoder noise", "rad", min=0.0,
               max=MAX_NOISE_STD),
-        param("noise_seed", 0, "Seed of the encoder noise generator"),
+        param("noise_seed", 0, "Seed of the encoder and tachometer noise generators"),
+        param("tacho_noise", 0.0, "RMS of the Gaussian noise on both tachometer readings omega_main, omega_tail",
+              "rpm", min=0.0, max=MAX_TACHO_NOISE),
         param("phi_0", 0.0, "Initial azimuth", "rad"),
         param("dphi_0", 0.0, "Initial azimuth rate", "rad/s"),
         param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
@@ -90,9 +92,9 @@ class PlantSlave(DeclaredSlave):
         output("F_phi", "Tail rotor thrust at the end of the step", "N", ("u_tail", "thrust_scale_tail")),
         output("F_psi", "Main rotor thrust at the end of the step", "N", ("u_main", "thrust_scale_main")),
         output("omega_main", "Main rotor speed as its tachometer reads it; with rotor_model = 0 the static "
-               "speed of the applied PWM", "rpm", ("u_main",)),
+               "speed of the applied PWM; plus tacho_noise", "rpm", ("u_main", "tacho_noise", "noise_seed")),
         output("omega_tail", "Tail rotor speed as its tachometer reads it; with rotor_model = 0 the static "
-               "speed of the applied PWM", "rpm", ("u_tail",)),
+               "speed of the applied PWM; plus tacho_noise", "rpm", ("u_tail", "tacho_noise", "noise_seed")),
     )
     OUTPUTS = ("phi_m", "psi_m", "phi", "dphi", "psi", "dpsi", "F_phi", "F_psi", "omega_main", "omega_tail")
 

@@ -109,6 +109,17 @@ class Interpolant:
             self._last = x0, x1, y0, dy, dx = _segment(xs, self.ys, x)
         return y0 + dy * (x - x0) / dx
 
+    def slope_at(self, x: float) -> float:
+        """dy/dx of the table at ``x``: the slope of its segment, 0 at and beyond the ends (where the
+        interpolant holds its end values) and for NaN."""
+        x0, x1, _, dy, dx = self._last
+        if not x0 < x < x1:
+            xs = self.xs
+            if not xs[0] < x < xs[-1]:
+                return 0.0
+            self._last = x0, x1, _, dy, dx = _segment(xs, self.ys, x)
+        return dy / dx
+
 
 @dataclass(frozen=True)
 class RotorCharacteristics:

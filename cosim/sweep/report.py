@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..metrics import PAPER_CLAIMS, SETTLE_SECONDS, not_applicable_reason
+from ..actuation_metrics import ACTUATION_CLAIMS, ACTUATION_DELAY
+from ..metrics import PAPER_CLAIMS, SETTLE_SECONDS, Claim, not_applicable_reason
 from .campaign import Campaign
 from .runner import recipe
 from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows
@@ -19,7 +20,9 @@ from .table import METRIC_COLUMNS, TABLE_NAME, parse_cell, read_rows
 SUMMARY_NAME, FIGURE_NAME = "summary.md", "summary.png"
 WORST = 5
 UNITS = {"steady_seconds": "s", "effort_rms_u_main": "1", "effort_rms_u_tail": "1",
-         "effort_mean_du_main": "1/sample", "effort_mean_du_tail": "1/sample"}
+         "effort_mean_du_main": "1/sample", "effort_mean_du_tail": "1/sample",
+         **{f"{name}_{rotor}": unit for name, unit in (("at_limit", "1"), ("hf_rms", "1"), ("tv", "1/s"),
+                                                      ("reversals", "1/min")) for rotor in ("main", "tail")}}
 """Units of the metric columns; the others are tracking errors in rad."""
 
 
@@ -33,7 +36,7 @@ def worst_ratio(row: dict[str, str]) -> tuple[float, str]:
     a metric without samples (NaN, e.g. no steady state in a short run) is left out of the ranking."""
     if row["status"] != "ok":
         return math.inf, "(failed)"
-    ratios = [(_value(row, c.metric) / c.bound, c.metric) for c in PAPER_CLAIMS]
+    ratios = [(_value(row, c.metric) / c.bound, c.metric) for c in PAPER_CLAIMS + ACTUATION_CLAIMS]
     return max(((r, m) for r, m in ratios if not math.isnan(r)), default=(math.nan, "(none)"))
 
 
@@ -58,6 +61,21 @@ def _applies(row: dict[str, str], claims) -> bool:
     return row["status"] != "ok" or any(row.get(f"claim_{claim.metric}", "") != "" for claim in claims)
 
 
+def _claim_table(rows: list[dict[str, str]], claims: tuple[Claim, ...], meets_column: str, total: str) -> list[str]:
+    """The Markdown table of the share of runs meeting each of ``claims``, and all of them (``meets_column``)."""
+    lines = ["| claim | runs meeting it | runs it applies to | share of those |", "| --- | ---: | ---: | ---: |"]
+    for claim in claims:
+        applying = [r for r in rows if _applies(r, (claim,))]
+        count = sum(r.get(f"claim_{claim.metric}") == "true" for r in applying)
+        share = (_share(count, len(applying)) if applying
+                 else f"not applicable: {not_applicable_reason(claim, {'settle': SETTLE_SECONDS})}")
+        lines.append(f"| {claim.text} | {count} | {len(applying)} | {share} |")
+    applying = [r for r in rows if _applies(r, claims)]
+    count = sum(r.get(meets_column) == "true" for r in applying)
+    share = _share(count, len(applying)) if applying else "not applicable"
+    return [*lines, f"| **{total}** | **{count}** | **{len(applying)}** | **{share}** |"]
+
+
 def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) -> str:
     """The Markdown summary of the finished rows of ``campaign``."""
     ok = [r for r in rows if r["status"] == "ok"]
@@ -72,18 +90,17 @@ def summary_text(campaign: Campaign, rows: list[dict[str, str]], out_dir: Path) 
              "## Paper claims", "",
              "A failed run meets no claim. A claim does not apply to a run whose metric has no samples (a run "
              f"with no window where both references were constant for {SETTLE_SECONDS:g} s has no steady "
-             "state); its share counts only the runs it applies to.", "",
-             "| claim | runs meeting it | runs it applies to | share of those |", "| --- | ---: | ---: | ---: |"]
-    for claim in PAPER_CLAIMS:
-        applying = [r for r in rows if _applies(r, (claim,))]
-        count = sum(r.get(f"claim_{claim.metric}") == "true" for r in applying)
-        share = (_share(count, len(applying)) if applying
-                 else f"not applicable: {not_applicable_reason(claim, {'settle': SETTLE_SECONDS})}")
-        lines.append(f"| {claim.text} | {count} | {len(applying)} | {share} |")
-    applying = [r for r in rows if _applies(r, PAPER_CLAIMS)]
-    count = sum(r.get("meets_claims") == "true" for r in applying)
-    share = _share(count, len(applying)) if applying else "not applicable"
-    lines += [f"| **all claims that apply** | **{count}** | **{len(applying)}** | **{share}** |", "",
+             "state); its share counts only the runs it applies to.", ""]
+    lines += _claim_table(rows, PAPER_CLAIMS, "meets_claims", "all claims that apply")
+    lines += ["", "## Actuation targets", "",
+              "What a rig's motors and power stage can take, from t_on + "
+              f"{ACTUATION_DELAY:g} s on (this project's targets, not the paper's). A tracking result counts only "
+              "with an actuation that meets them.", ""]
+    lines += _claim_table(rows, ACTUATION_CLAIMS, "meets_actuation", "all targets that apply")
+    both = [r for r in rows if _applies(r, PAPER_CLAIMS) or _applies(r, ACTUATION_CLAIMS)]
+    count = sum(r.get("meets_claims") == "true" and r.get("meets_actuation") == "true" for r in both)
+    lines += ["", f"**Tracking and actuation both met: {count} of {len(both)} runs "
+              f"({_share(count, len(both)) if both else 'not applicable'}).**", "",
               "## Metrics of the runs that finished", "",
               "| metric | unit | min | median | 95th percentile | max |", "| --- | --- | ---: | ---: | ---: | ---: |"]
     for column in METRIC_COLUMNS:

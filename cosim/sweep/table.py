@@ -1,10 +1,11 @@
 """The results table ``results.csv``: one row per finished run, appended and synced to disk as it comes.
 
 Columns: ``index``, ``status`` (ok or failed), ``reason``, the campaign's drawn values, the metrics of
-:mod:`cosim.metrics` (rad, PWM units, s), one ``claim_*`` column per paper claim (empty where the claim does not
-apply: its metric, NaN, had no samples), ``meets_claims`` (every claim that applies holds) and the run's
-wall time ``seconds``. Floats are written with ``repr``, so they read back as the same doubles; a failed
-run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening.
+:mod:`cosim.metrics` (rad, PWM units, s) and of :mod:`cosim.actuation_metrics`, one ``claim_*`` column per paper
+claim and per actuation target (empty where it does not apply: its metric, NaN, had no samples),
+``meets_claims`` (every paper claim that applies holds), ``meets_actuation`` (every actuation target that
+applies holds) and the run's wall time ``seconds``. Floats are written with ``repr``, so they read back as the
+same doubles; a failed run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..actuation_metrics import ACTUATION_CLAIMS, ROTORS
 from ..metrics import PAPER_CLAIMS
 from .errors import SweepError
 
@@ -26,14 +28,16 @@ except ImportError:  # pragma: no cover - Windows: no advisory lock
 TABLE_NAME = "results.csv"
 METRIC_COLUMNS = ("steady_max_phi", "steady_max_psi", "transient_max_phi", "transient_max_psi", "rms_phi",
                   "rms_psi", "effort_rms_u_main", "effort_rms_u_tail", "effort_mean_du_main",
-                  "effort_mean_du_tail", "steady_seconds")
+                  "effort_mean_du_tail", "steady_seconds",
+                  *(f"{name}_{rotor}" for name in ("at_limit", "hf_rms", "tv", "reversals") for rotor in ROTORS))
 CLAIM_COLUMNS = tuple(f"claim_{claim.metric}" for claim in PAPER_CLAIMS)
+ACTUATION_COLUMNS = tuple(f"claim_{claim.metric}" for claim in ACTUATION_CLAIMS)
 
 
 def table_columns(parameter_columns: list[str]) -> list[str]:
     """The header of a campaign with these drawn-value columns."""
-    return ["index", "status", "reason", *parameter_columns, *METRIC_COLUMNS, *CLAIM_COLUMNS, "meets_claims",
-            "seconds"]
+    return ["index", "status", "reason", *parameter_columns, *METRIC_COLUMNS, *CLAIM_COLUMNS, *ACTUATION_COLUMNS,
+            "meets_claims", "meets_actuation", "seconds"]
 
 
 def format_cell(value: Any) -> str:

@@ -19,9 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from ..actuation_metrics import actuation_results, closed_loop_metrics, meets_actuation
 from ..config_errors import ConfigError
 from ..master import CosimError, Cosimulation
-from ..metrics import claim_results, meets_claims, tracking_metrics
+from ..metrics import claim_results, meets_claims
 from ..scenario import parse_scenario
 from .fmus import FmuBundle, materialize
 
@@ -125,10 +126,12 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
         reason = divergence(result.columns, result.data, task.max_abs_angle)
         if not reason:
             t_on = float(cosim.by_name[CONTROLLER].instance.get(["t_on"])[0])
-            metrics = tracking_metrics(result.columns, result.data, t_on)
+            metrics = closed_loop_metrics(result.columns, result.data, t_on)
             row.update(metrics)
-            row.update({f"claim_{claim.metric}": holds for claim, _, holds in claim_results(metrics)})
+            row.update({f"claim_{claim.metric}": holds
+                        for claim, _, holds in claim_results(metrics) + actuation_results(metrics)})
             row["meets_claims"] = meets_claims(metrics)
+            row["meets_actuation"] = meets_actuation(metrics)
         if not reuse:
             release()
     except (CosimError, ConfigError) as error:
@@ -145,5 +148,5 @@ def run_task(task: RunTask, fmus: Path | FmuBundle, reuse: bool = REUSE) -> dict
 def failed_row(task: RunTask, reason: str) -> dict[str, Any]:
     """The row of a failed run: its drawn values and the reason on one line, no metrics."""
     return {"index": task.index, **task.values, "status": "failed", "reason": " ".join(reason.split()),
-            "meets_claims": False}
+            "meets_claims": False, "meets_actuation": False}
 
