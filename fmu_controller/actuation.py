@@ -84,15 +84,19 @@ class StaticThrustActuation(Actuation):
 
 @dataclass(frozen=True)
 class SpeedLoopTuning:
-    """The tuning of one rotor's speed loop, in 1/s: the loop's ``bandwidth``, the speed observer's
-    ``observer_bandwidth`` (how fast the tachometer corrects the rotor model), and the
-    ``demand_bandwidth`` of the first-order filter on the demanded speed; where the table's thrust-to-speed
-    gain is steeper than ``demand_slope`` (rpm/N, > 0), the filter's bandwidth shrinks in inverse proportion."""
+    """The tuning of one rotor's speed loop: the loop's ``bandwidth`` (1/s), the speed observer's
+    ``observer_bandwidth`` (1/s: how fast the tachometer corrects the rotor model), and the demand filter's
+    ``demand_rate`` (rpm/s per N, 0 for none).
+
+    The demand filter is a first-order filter on the demanded speed whose bandwidth is demand_rate / S, S being
+    the table's thrust-to-speed gain dw/dF (rpm/N) at the demanded thrust: a step of the thrust demand moves the
+    speed demand at first at demand_rate rpm/s per N, wherever the rotor runs. Where the table is steep (little
+    thrust per rpm, near zero thrust) the filter is slow, so the noise of the thrust demand does not turn into
+    large speed and PWM swings; where it is flat the filter is fast and adds almost no lag."""
 
     bandwidth: float
     observer_bandwidth: float
-    demand_bandwidth: float
-    demand_slope: float
+    demand_rate: float
 
 
 def per_sample_gain(bandwidth: float, T_s: float) -> float:
@@ -106,20 +110,19 @@ class SpeedLoop:
 
     It keeps the controller's estimate of the rotor's speed (``speed_estimate``, rpm): the rotor model stepped
     with the PWM applied, corrected towards the tachometer's reading by the observer gain once the tachometer
-    is live (its reading has moved from the one at initialisation, ``initial_reading``); the filtered speed
+    is live (its reading has moved from the one at initialisation, ``initial_reading``); and the filtered speed
     demand (``speed_demand``, rpm)."""
 
-    __slots__ = ("inverse", "K", "bandwidth", "observer_gain", "demand_gain", "demand_bandwidth", "demand_slope",
-                 "T_s", "speed_estimate", "speed_demand", "initial_reading", "live")
+    __slots__ = ("inverse", "K", "bandwidth", "observer_gain", "demand_rate", "T_s", "speed_estimate",
+                 "speed_demand", "initial_reading", "live")
     STATE = ("speed_estimate", "speed_demand", "initial_reading", "live")
 
     def __init__(self, inverse: InverseThrustMap, K: float, tuning: SpeedLoopTuning, T_s: float,
                  initial_reading: float) -> None:
         self.inverse = inverse
-        self.K, self.bandwidth = K, tuning.bandwidth
+        self.K, self.bandwidth, self.T_s = K, tuning.bandwidth, T_s
         self.observer_gain = per_sample_gain(tuning.observer_bandwidth, T_s)
-        self.demand_gain = per_sample_gain(tuning.demand_bandwidth, T_s)
-        self.demand_bandwidth, self.demand_slope, self.T_s = tuning.demand_bandwidth, tuning.demand_slope, T_s
+        self.demand_rate = tuning.demand_rate
         self.speed_estimate = self.speed_demand = inverse.speed_at_zero
         self.initial_reading, self.live = initial_reading, False
 
@@ -136,12 +139,12 @@ class SpeedLoop:
         speed ``speed`` (rpm); the speed demand passes the demand filter first."""
         inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
-        gain = self.demand_gain
-        if self.demand_slope > 0.0:
-            slope = abs(inverse.speed_for.slope_at(force))
-            if slope > self.demand_slope:
-                gain = per_sample_gain(self.demand_bandwidth * self.demand_slope / slope, self.T_s)
-        self.speed_demand += gain * (inverse.speed_for(force) - self.speed_demand)
+        target = inverse.speed_for(force)
+        slope = abs(inverse.speed_for.slope_at(force))
+        if self.demand_rate > 0.0 and slope > 0.0:
+            self.speed_demand += per_sample_gain(self.demand_rate / slope, self.T_s) * (target - self.speed_demand)
+        else:
+            self.speed_demand = target
         u = inverse.pwm_for_speed(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
         return saturate(u), self.speed_demand, saturated
 

@@ -42,7 +42,7 @@ from .ismc import IntegralSlidingMode
 from .reference import Move, ReferenceGenerator, move_problems
 from .thrust_map import ControllerThrustMaps
 
-SPEED_LOOP_TUNING = ("bandwidth", "observer_bandwidth", "demand_bandwidth", "demand_slope")
+SPEED_LOOP_TUNING = ("bandwidth", "observer_bandwidth", "demand_rate")
 """The fields of :class:`SpeedLoopTuning`, each a parameter per rotor: ``bandwidth_main``, ..."""
 Q_NAMES = ("q_phi", "q_dphi", "q_psi", "q_dpsi", "q_z_phi", "q_z_psi")
 R_NAMES = ("r_phi", "r_psi")
@@ -89,17 +89,19 @@ class ControllerConfig:
     epsilon_phi: float = 0.1
     epsilon_psi: float = 0.1
     cos_psi_min: float = 0.25
+    reach_gain_phi: float = 0.0
+    reach_band_phi: float = 0.05
+    reach_gain_psi: float = 0.0
+    reach_band_psi: float = 0.05
     thrust_map_points: int = 21
     rotor_model: int = 0
     rotor_constants: RotorConstants = ROTOR_DEFAULTS
     bandwidth_main: float = 10.0
-    bandwidth_tail: float = 50.0
-    observer_bandwidth_main: float = 1e9
-    observer_bandwidth_tail: float = 1e9
-    demand_bandwidth_main: float = 1e9
-    demand_bandwidth_tail: float = 1e9
-    demand_slope_main: float = 0.0
-    demand_slope_tail: float = 0.0
+    bandwidth_tail: float = 25.0
+    observer_bandwidth_main: float = 50.0
+    observer_bandwidth_tail: float = 50.0
+    demand_rate_main: float = 1e6
+    demand_rate_tail: float = 5e5
     use_tachometers: bool = True
     q_phi: float = 1e-10
     q_dphi: float = 1e-8
@@ -120,9 +122,10 @@ class ControllerConfig:
     ranges: ReferenceRanges = DEFAULTS.ranges
 
     POSITIVE = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                "cos_psi_min", "bandwidth_main", "bandwidth_tail", "observer_bandwidth_main", "observer_bandwidth_tail",
-                "demand_bandwidth_main", "demand_bandwidth_tail") + R_NAMES + P0_NAMES
-    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi", "demand_slope_main", "demand_slope_tail") + Q_NAMES
+                "cos_psi_min", "reach_band_phi", "reach_band_psi", "bandwidth_main", "bandwidth_tail",
+                "observer_bandwidth_main", "observer_bandwidth_tail") + R_NAMES + P0_NAMES
+    NON_NEGATIVE = ("t_on", "eta_phi", "eta_psi", "reach_gain_phi", "reach_gain_psi", "demand_rate_main",
+                    "demand_rate_tail") + Q_NAMES
 
     @property
     def q(self) -> tuple[float, ...]:
@@ -242,7 +245,8 @@ class ControllerCore:
         self.law = IntegralSlidingMode(
             model, config.T_s, config.alpha_phi1, config.alpha_phi0, config.alpha_psi1, config.alpha_psi0,
             config.eta_phi, config.eta_psi, config.epsilon_phi, config.epsilon_psi, config.cos_psi_min,
-            self.warnings)
+            self.warnings, reach_gain_phi=config.reach_gain_phi, reach_band_phi=config.reach_band_phi,
+            reach_gain_psi=config.reach_gain_psi, reach_band_psi=config.reach_band_psi)
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False

@@ -5,6 +5,7 @@ Per axis i in (phi, psi), with e = x - x_d (eq. 17) and the integral I = int_{t_
     s_i  = e' + alpha_i1 e + alpha_i0 I                             (19)
     nu_i = x_d'' - alpha_i1 e' - alpha_i0 e                         (25)
     v_i  = nu_i - eta_i tanh(s_i / epsilon_i)                       (ERRATA 5, boundary layer)
+           - kappa_i (s_i - b_i tanh(s_i / b_i))                     (reaching term, kappa_i = 0 in the paper)
 
 The thrusts make the model's acceleration equal v_i. The model is affine in the thrusts,
 ddphi = a_phi + l_t cos(psi) F_phi / J_phi(psi) and ddpsi = a_psi + l_m F_psi / J_psi, where a_phi, a_psi
@@ -13,7 +14,12 @@ estimated disturbances, so
 
     F_phi = J_phi(psi) (v_phi - a_phi) / (l_t cos psi),   F_psi = J_psi (v_psi - a_psi) / l_m,
 
-which is eqs. (23)-(24) as corrected by ERRATA 4 plus the switching part of ERRATA 5. Near psi = +-pi/2
+which is eqs. (23)-(24) as corrected by ERRATA 4 plus the switching part of ERRATA 5.
+
+The reaching term is this project's addition for the rig's rotors, off by default (``reach_gain`` kappa = 0
+leaves the paper's law exactly): it adds almost nothing while |s| stays within its band b (its slope at s = 0
+is zero), so encoder quantisation and noise see only the paper's gains, and it adds the gain kappa (1/s) on
+the part of s beyond the band, so a torque step or a kick that drives s out of it is braked hard. Near psi = +-pi/2
 (ERRATA 8) cos psi is bounded away from zero by ``cos_psi_min``, so the azimuth thrust stays finite; the
 first time that bound acts, a warning is queued. The integrals start at activation (:meth:`reset`) and
 hold while that axis's PWM is saturated (anti-windup).
@@ -27,6 +33,12 @@ from collections.abc import Sequence
 from fmu_plant.tras_model import TrasModel
 
 
+def reaching(s: float, gain: float, band: float) -> float:
+    """The reaching term gain (s - band tanh(s / band)) in rad/s2 for the sliding variable ``s`` (rad/s): about
+    gain s^3 / (3 band^2) inside the band, gain (|s| - band) sgn(s) far beyond it."""
+    return gain * (s - band * math.tanh(s / band))
+
+
 class IntegralSlidingMode:
     """The control law: estimated extended state and reference in, thrusts F_phi, F_psi (N) out.
 
@@ -36,13 +48,16 @@ class IntegralSlidingMode:
     """
 
     __slots__ = ("model", "sample_time", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0",
-                 "eta_phi", "eta_psi", "epsilon_phi", "epsilon_psi", "cos_psi_min",
+                 "eta_phi", "eta_psi", "epsilon_phi", "epsilon_psi", "cos_psi_min", "reach_gain_phi",
+                 "reach_band_phi", "reach_gain_psi", "reach_band_psi",
                  "integral_phi", "integral_psi", "s_phi", "s_psi", "e_phi", "e_psi", "guard_warned",
                  "warnings")
 
     def __init__(self, model: TrasModel, sample_time: float, alpha_phi1: float, alpha_phi0: float,
                  alpha_psi1: float, alpha_psi0: float, eta_phi: float, eta_psi: float,
-                 epsilon_phi: float, epsilon_psi: float, cos_psi_min: float, warnings: list[str] | None = None) -> None:
+                 epsilon_phi: float, epsilon_psi: float, cos_psi_min: float, warnings: list[str] | None = None,
+                 reach_gain_phi: float = 0.0, reach_band_phi: float = 1.0, reach_gain_psi: float = 0.0,
+                 reach_band_psi: float = 1.0) -> None:
         self.model = model
         self.sample_time = sample_time
         self.alpha_phi1, self.alpha_phi0 = alpha_phi1, alpha_phi0
@@ -50,6 +65,8 @@ class IntegralSlidingMode:
         self.eta_phi, self.eta_psi = eta_phi, eta_psi
         self.epsilon_phi, self.epsilon_psi = epsilon_phi, epsilon_psi
         self.cos_psi_min = cos_psi_min
+        self.reach_gain_phi, self.reach_band_phi = reach_gain_phi, reach_band_phi
+        self.reach_gain_psi, self.reach_band_psi = reach_gain_psi, reach_band_psi
         self.guard_warned = False
         self.warnings: list[str] = [] if warnings is None else warnings
         self.reset()
@@ -73,6 +90,10 @@ class IntegralSlidingMode:
                  - self.eta_phi * math.tanh(s_phi / self.epsilon_phi))
         v_psi = (ddpsi_d - self.alpha_psi1 * de_psi - self.alpha_psi0 * e_psi
                  - self.eta_psi * math.tanh(s_psi / self.epsilon_psi))
+        if self.reach_gain_phi > 0.0:
+            v_phi -= reaching(s_phi, self.reach_gain_phi, self.reach_band_phi)
+        if self.reach_gain_psi > 0.0:
+            v_psi -= reaching(s_psi, self.reach_gain_psi, self.reach_band_psi)
         model = self.model
         a_phi, a_psi = model.accelerations(phi, dphi, psi, dpsi, 0.0, 0.0, z_phi, z_psi)
         cos_psi = math.cos(psi)

@@ -82,6 +82,11 @@ def _gain_parameters() -> tuple[Var, ...]:
                   f"Switching height eta_{axis} of the {text} axis (eq. 27, ERRATA 5)", "rad/s2", min=0.0),
             param(f"epsilon_{axis}", getattr(_C, f"epsilon_{axis}"),
                   f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis})", "rad/s", min=0.0),
+            param(f"reach_gain_{axis}", getattr(_C, f"reach_gain_{axis}"),
+                  f"Gain of the {text} reaching term reach_gain (s - reach_band tanh(s / reach_band)) on "
+                  f"s_{axis} beyond its band; 0 is the paper's law", "1/s", min=0.0),
+            param(f"reach_band_{axis}", getattr(_C, f"reach_band_{axis}"),
+                  f"Band of s_{axis} within which the {text} reaching term stays negligible", "rad/s", min=0.0),
         ]
     return tuple(found)
 
@@ -98,12 +103,9 @@ def _rotor_parameters() -> tuple[Var, ...]:
             param(f"observer_bandwidth_{rotor}", getattr(_C, f"observer_bandwidth_{rotor}"), "Bandwidth at which "
                   f"the {rotor} tachometer corrects the controller's rotor model (the speed observer), with "
                   "rotor_model = 1 and use_tachometers", "1/s", min=0.0),
-            param(f"demand_bandwidth_{rotor}", getattr(_C, f"demand_bandwidth_{rotor}"), "Bandwidth of the "
-                  f"first-order filter on the {rotor} rotor's demanded speed, with rotor_model = 1", "1/s", min=0.0),
-            param(f"demand_slope_{rotor}", getattr(_C, f"demand_slope_{rotor}"), "Thrust-to-speed gain of the "
-                  f"{rotor} rotor's table above which the demand filter's bandwidth shrinks in inverse proportion "
-                  "(so thrust demand noise moves the speed demand no more than at this gain); 0 keeps it fixed",
-                  "rpm/N", min=0.0),
+            param(f"demand_rate_{rotor}", getattr(_C, f"demand_rate_{rotor}"), "Rate at which a step of the "
+                  f"{rotor} rotor's thrust demand first moves its filtered speed demand (the filter's bandwidth is "
+                  "this over the table's dw/dF), with rotor_model = 1; 0 is no filter", "rpm/(s.N)", min=0.0),
         ]
     found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
