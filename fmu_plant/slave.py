@@ -6,43 +6,13 @@ import dataclasses
 
 from pythonfmu import DefaultExperiment
 
-from .fmi_slave import DeclaredSlave, Var, input_var, output, param
-from .parameters import DEFAULTS, ROTOR_DEFAULTS, RotorConstants, TrasParameters
-from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MAX_TACHO_NOISE, MIN_SUBSTEP, ROTOR_MODELS, PlantConfig, PlantCore
+from .fmi.slave_base import DeclaredSlave, input_var, output, param
+from .fmi.variable_tables import PHYSICAL_PARAMETERS, ROTOR_PARAMETERS
+from .model.parameters import RotorConstants, TrasParameters
+from .model.rotor import ROTOR_MODELS
+from .plant import MAX_NOISE_STD, MAX_SUBSTEPS, MAX_TACHO_NOISE, MIN_SUBSTEP, PlantConfig, PlantCore
 
-_P = DEFAULTS.plant
-_C = PlantConfig()
-
-PHYSICAL_PARAMETERS: tuple[Var, ...] = (
-    param("m_m", _P.m_m, "Point mass at the main rotor", "kg", min=0.0),
-    param("m_t", _P.m_t, "Point mass at the tail rotor", "kg", min=0.0),
-    param("m_cw", _P.m_cw, "Mass of each of the two counterweights", "kg", min=0.0),
-    param("l_m", _P.l_m, "Distance of the main rotor from the pivot", "m", min=0.0),
-    param("l_t", _P.l_t, "Distance of the tail rotor from the pivot", "m", min=0.0),
-    param("l_cw", _P.l_cw, "Length of the counterweight levers", "m", min=0.0),
-    param("J_x", _P.J_x, "Beam inertia about its body-fixed x-axis", "kg.m2", min=0.0),
-    param("J_z", _P.J_z, "Beam inertia about its body-fixed z-axis", "kg.m2", min=0.0),
-    param("c_phi", _P.c_phi, "Azimuth viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("c_psi", _P.c_psi, "Pitch viscous damping (paper Table 1)", "N.m.s/rad", min=0.0),
-    param("k_phi", _P.k_phi, "Cable restoring stiffness on the azimuth (paper Table 1)", "N.m/rad", min=0.0),
-    param("k_psi", _P.k_psi, "Pitch spring stiffness; 0, as no physical spring exists (ERRATA 2)",
-          "N.m/rad", min=0.0),
-    param("g", _P.g, "Gravitational acceleration", "m/s2", min=0.0),
-)
-"""The paper's physical parameters; the controller declares the same names as its nominal model."""
-
-_R = ROTOR_DEFAULTS
-ROTOR_PARAMETERS: tuple[Var, ...] = (
-    param("K_main", _R.K_main, "Main rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
-    param("K_tail", _R.K_tail, "Tail rotor speed gain K of dw/dt = K (u - u_ss(w)), with rotor_model = 1", "rpm/s",
-          min=0.0),
-    param("k_react_main", _R.k_react_main, "Main motor reaction torque on the azimuth, k_react_main u_main cos(psi), "
-          "with rotor_model = 1", "N.m"),
-    param("k_react_tail", _R.k_react_tail, "Tail motor reaction torque on the pitch, k_react_tail u_tail, with "
-          "rotor_model = 1", "N.m"),
-)
-"""The vendor's rotor model (fmu_plant/rotor.py); the controller declares the same names as its nominal model."""
+_DEFAULTS = PlantConfig()
 
 _STATE_DEPENDENCIES = ("phi_0", "dphi_0", "psi_0", "dpsi_0")
 
@@ -57,12 +27,12 @@ class PlantSlave(DeclaredSlave):
               min=0.0),
         param("rotor_model", 0, "Rotor model: " + "; ".join(f"{k} = {v}" for k, v in ROTOR_MODELS.items()),
               min=0, max=max(ROTOR_MODELS)),
-        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
-        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static thrust", "s",
-              min=0.0),
+        param("tau_main", 0.0, "Main rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
+        param("tau_tail", 0.0, "Tail rotor first-order thrust lag with rotor_model = 0; 0 is static "
+              "thrust, and it must be 0 with rotor_model = 1", "s", min=0.0),
     ) + ROTOR_PARAMETERS + (
-        param("encoder_counts", _C.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
+        param("encoder_counts", _DEFAULTS.encoder_counts, "Encoder counts per revolution; 0 is an ideal sensor",
               min=0),
         param("noise_std_phi", 0.0, "Standard deviation of the Gaussian azimuth encoder noise", "rad", min=0.0,
               max=MAX_NOISE_STD),
@@ -73,10 +43,11 @@ class PlantSlave(DeclaredSlave):
               "rpm", min=0.0, max=MAX_TACHO_NOISE),
         param("phi_0", 0.0, "Initial azimuth", "rad"),
         param("dphi_0", 0.0, "Initial azimuth rate", "rad/s"),
-        param("psi_0", _C.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
+        param("psi_0", _DEFAULTS.psi_0, "Initial pitch; the default is the rest angle atan2(-a, b)", "rad"),
         param("dpsi_0", 0.0, "Initial pitch rate", "rad/s"),
-        param("max_substep", _C.max_substep, "Longest RK4 substep inside a communication step; a step may "
-              f"need at most {MAX_SUBSTEPS} of them", "s", min=MIN_SUBSTEP),
+        param("max_substep", _DEFAULTS.max_substep, "Longest RK4 substep inside a communication step; a step may "
+              f"need at most {MAX_SUBSTEPS} of them; with rotor_model = 1 at most 2.5 times the rotors' shortest "
+              "lag (K_main, K_tail)", "s", min=MIN_SUBSTEP),
         input_var("u_main", 0.0, "Main rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("u_tail", 0.0, "Tail rotor PWM command, saturated to [-1, 1]", "1", -1.0, 1.0),
         input_var("tau_dist_phi", 0.0, "Disturbance torque on the azimuth axis", "N.m"),
@@ -104,7 +75,7 @@ class PlantSlave(DeclaredSlave):
     version = "0.1.0"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.001)
 
-    def config(self) -> PlantConfig:
+    def core_config(self) -> PlantConfig:
         """The plant configuration from the present parameter values."""
         integers = {"encoder_counts", "noise_seed", "rotor_model"}
         structured = {"parameters", "rotors", "rotor_constants"}
@@ -114,8 +85,8 @@ class PlantSlave(DeclaredSlave):
                            **{name: int(getattr(self, name)) for name in integers},
                            **{name: float(getattr(self, name)) for name in reals})
 
-    def configure(self) -> list[str]:
-        config = self.config()
+    def build_core(self) -> list[str]:
+        config = self.core_config()
         problems = config.problems()
         if not problems:
             self.core = PlantCore(config)

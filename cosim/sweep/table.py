@@ -1,11 +1,12 @@
 """The results table ``results.csv``: one row per finished run, appended and synced to disk as it comes.
 
 Columns: ``index``, ``status`` (ok or failed), ``reason``, the campaign's drawn values, the metrics of
-:mod:`cosim.metrics` (rad, PWM units, s) and of :mod:`cosim.actuation_metrics`, one ``claim_*`` column per paper
-claim and per actuation target (empty where it does not apply: its metric, NaN, had no samples),
-``meets_claims`` (every paper claim that applies holds), ``meets_actuation`` (every actuation target that
-applies holds) and the run's wall time ``seconds``. Floats are written with ``repr``, so they read back as the
-same doubles; a failed run leaves its metric and claim cells empty. A row cut short by a crash is dropped on reopening.
+:mod:`cosim.analysis.metrics` (rad, PWM units, s) and of :mod:`cosim.analysis.actuation_metrics`, one ``claim_*``
+column per paper claim and per actuation target (empty where it does not apply: its metric, NaN, had no
+samples), ``meets_claims`` (every paper claim that applies holds), ``meets_actuation`` (every actuation target
+that applies holds) and the run's wall time ``seconds``. Floats are written with ``repr``, so they read back as
+the same doubles; a failed run leaves its metric and claim cells empty. A row cut short by a crash is dropped
+on reopening.
 """
 
 from __future__ import annotations
@@ -16,8 +17,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..actuation_metrics import ACTUATION_CLAIMS, ROTORS
-from ..metrics import PAPER_CLAIMS
+from ..analysis.actuation_metrics import ACTUATION_CLAIMS, ROTORS
+from ..analysis.metrics import PAPER_CLAIMS
 from .errors import SweepError
 
 try:
