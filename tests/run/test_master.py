@@ -114,9 +114,10 @@ def test_a_run_before_t_on_has_no_claim_that_applies(fmus: Path, tmp_path: Path)
     metrics = tracking_metrics(run.columns, run.data, run.t_on)
     assert [holds for _, _, holds in claim_results(metrics)] == [None] * 4 and not meets_claims(metrics)
     assert main(["report", str(tmp_path)]) == 0
-    assert "**Verdict: no claim of the paper applies (steady-state: no window where both references were " \
-           "constant for 3 s; transient: no sample after the controller's activation time t_on).**" in \
-           (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "**Verdict: tracking not applicable, actuation not applicable.** In detail: no claim of the paper " \
+           "applies (steady-state: no window where both references were constant for 3 s; transient: no sample " \
+           "after the controller's activation time t_on); the actuation targets are not applicable." in report
 
 
 def test_the_figure_notes_explain_the_sawtooth_and_the_lumped_estimate(main_job: MainJob) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import MainJob
 
+from cosim.analysis.actuation_metrics import ACTUATION_CLAIMS, actuation_metrics
 from cosim.analysis.metrics import PAPER_CLAIMS, tracking_metrics
 from cosim.run.master import Cosimulation
 from cosim.run.monolithic import run_monolithic
@@ -25,8 +26,11 @@ pytestmark = pytest.mark.slow  # runs 30-60 s scenarios
 REFERENCE = Path(__file__).parents[1] / "data" / "reference_trajectories.npz"
 """``paper`` and ``robust`` before the rotor model existed (every 100th step of the 60 s runs)."""
 RIG_SCENARIOS = ("paper-rig", "robust-rig")
-STEADY_TARGET = 0.010
-"""rad: the rig scenarios' target for the largest steady-state error (the paper's claim is 0.02 rad)."""
+STEADY_TARGET = {"paper-rig": 0.010, "robust-rig": 0.020}
+"""rad: the largest steady-state error each rig scenario is held to. paper-rig keeps the project's rig target of
+half the paper's claim; robust-rig meets the paper's claim (0.02 rad) but not that target: its largest steady
+error, 0.26 s after the 0.02 N.m azimuth torque step, is the price of actuation the rig can take
+(``docs/controller-design.md``, "Smooth actuation")."""
 
 
 def metrics_of(scenario: Scenario) -> tuple[dict[str, float], dict[str, np.ndarray]]:
@@ -54,12 +58,16 @@ def test_the_papers_scenarios_are_as_before_the_rotor_model_to_round_off(name: s
 
 @pytest.mark.parametrize("name", RIG_SCENARIOS)
 def test_the_rig_scenarios_meet_the_claims_with_margin(main_job: MainJob, name: str) -> None:
-    """Steady state within the target, transients within half the paper's claims, through the master."""
+    """Steady state within its target, transients within half the paper's claims, and every actuation target
+    (at most 1 % at a PWM limit, at most 0.05 RMS above 5 Hz, both rotors), through the master."""
     run = read_run(main_job.results / name)
     metrics = tracking_metrics(run.columns, run.data, run.t_on)
     for claim in PAPER_CLAIMS:
-        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        bound = STEADY_TARGET[name] if claim.metric.startswith("steady") else 0.5 * claim.bound
         assert metrics[claim.metric] <= bound, f"{name}: {claim.metric} = {metrics[claim.metric]:.4f} rad"
+    actuation = actuation_metrics(run.columns, run.data, run.t_on)
+    for claim in ACTUATION_CLAIMS:
+        assert actuation[claim.metric] <= claim.bound, f"{name}: {claim.metric} = {actuation[claim.metric]:.4f}"
     assert metrics["steady_seconds"] > 5.0
     speeds = run["plant.omega_main"][run["time"] > 10.0]
     assert 1500.0 < speeds.mean() < 3000.0  # the rotors really turn: the main rotor carries the beam
@@ -81,7 +89,7 @@ def test_without_tachometers_the_rig_design_still_meets_the_claims(K_main: float
                 .with_start_values("plant", {"K_main": K_main, "K_tail": K_tail}))
     metrics, _ = metrics_of(scenario)
     for claim in PAPER_CLAIMS:
-        bound = STEADY_TARGET if claim.metric.startswith("steady") else 0.5 * claim.bound
+        bound = STEADY_TARGET["paper-rig"] if claim.metric.startswith("steady") else 0.5 * claim.bound
         assert metrics[claim.metric] <= bound, f"{claim.metric} = {metrics[claim.metric]:.4f} rad"
 
 

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim.analysis.metrics import PAPER_CLAIMS, tracking_metrics
+from cosim.analysis.actuation_metrics import closed_loop_metrics
+from cosim.analysis.metrics import PAPER_CLAIMS
 from cosim.cli import main
 from cosim.run.results_io import read_run
 from cosim.sweep.campaign import load_campaign, with_runs
@@ -102,7 +103,7 @@ def test_the_replay_command_replays_a_row_exactly_through_the_master(local: tupl
             continue
         assert status == 0
         run = read_run(replay)
-        metrics = tracking_metrics(run.columns, run.data, run.t_on)
+        metrics = closed_loop_metrics(run.columns, run.data, run.t_on)
         assert {c: format_cell(metrics[c]) for c in METRIC_COLUMNS} == {c: rows[index][c] for c in METRIC_COLUMNS}
 
 
