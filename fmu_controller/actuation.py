@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from fmu_plant.model.parameters import RotorConstants
 from fmu_plant.model.rotor import reaction_forces
@@ -42,8 +43,9 @@ from .thrust_map import ControllerThrustMaps, InverseThrustMap
 class Actuation:
     """What both designs share: the outputs, zero PWM at the start, and their snapshot."""
 
-    OUTPUTS = ("u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd")
-    STATE: tuple[str, ...] = ()
+    OUTPUTS: ClassVar[tuple[str, ...]] = (
+        "u_main", "u_tail", "F_phi_cmd", "F_psi_cmd", "omega_main_cmd", "omega_tail_cmd")
+    STATE: ClassVar[tuple[str, ...]] = ()
     """Internal state beyond the outputs."""
 
     def __init__(self, maps: ControllerThrustMaps) -> None:
@@ -115,7 +117,7 @@ class SpeedLoop:
 
     __slots__ = ("inverse", "K", "bandwidth", "observer_gain", "demand_rate", "T_s", "speed_estimate",
                  "speed_demand", "initial_reading", "live")
-    STATE = ("speed_estimate", "speed_demand", "initial_reading", "live")
+    STATE: ClassVar[tuple[str, ...]] = ("speed_estimate", "speed_demand", "initial_reading", "live")
 
     def __init__(self, inverse: InverseThrustMap, K: float, tuning: SpeedLoopTuning, T_s: float,
                  initial_reading: float) -> None:
@@ -156,8 +158,8 @@ class SpeedLoop:
 class RotorSpeedActuation(Actuation):
     """``rotor_model = 1``: an inner speed loop per rotor and the reaction torques compensated."""
 
-    STATE = ("samples_on",)
-    UNCONNECTED_AFTER = 1.0
+    STATE: ClassVar[tuple[str, ...]] = ("samples_on",)
+    UNCONNECTED_AFTER: ClassVar[float] = 1.0
     """s after activation: a tachometer still not live then is reported once in the log."""
 
     def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, main: SpeedLoopTuning,

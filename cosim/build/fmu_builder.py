@@ -9,6 +9,8 @@ What goes into each FMU is its recipe (:mod:`cosim.build.fmu_recipes`). Each FMU
 entry script (a module name unique to the FMU), ``private_import.py``, the recipes and its own copy of the
 packages its recipe lists; the entry script imports them privately, so two FMUs in one interpreter never
 share a module (see ``cosim/build/entry/private_import.py``).
+Unless built with ``compiled=False``, the model cores are compiled beside their sources
+(:mod:`cosim.build.mypyc_build`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from ..common.paths import build_dir
 from . import fmu_recipes
 from .fmu_recipes import RECIPES, FmuRecipe
 from .front_builder import add_front
+from .mypyc_build import cache_dir, compile_cores, group_name
 from .ssp import write_ssp
 from .units import UNIT_EXPONENTS
 
@@ -45,20 +48,23 @@ def slave_class(recipe: FmuRecipe) -> type:
     return getattr(importlib.import_module(module), name)
 
 
-def build_all(dest: Path | None = None) -> list[Path]:
+def build_all(dest: Path | None = None, compiled: bool = True) -> list[Path]:
     """Build both FMUs into ``dest`` (default: :func:`cosim.common.paths.build_dir`, never the installed package),
-    then the closed loop's SSP archive from them (:mod:`cosim.build.ssp`); return the FMUs' and the archive's paths."""
+    then the closed loop's SSP archive from them (:mod:`cosim.build.ssp`); return the FMUs' and the archive's paths.
+    ``compiled=False`` leaves the cores as Python source only."""
     dest = build_dir() if dest is None else Path(dest)
-    fmus = [build_fmu(recipe, dest) for recipe in RECIPES]
+    fmus = [build_fmu(recipe, dest, compiled) for recipe in RECIPES]
     return [*fmus, write_ssp(dest)]
 
 
-def build_fmu(recipe: FmuRecipe, dest: Path) -> Path:
-    """Build one FMU into the folder ``dest``."""
+def build_fmu(recipe: FmuRecipe, dest: Path, compiled: bool = True) -> Path:
+    """Build one FMU into the folder ``dest``, with its cores compiled unless ``compiled`` is False."""
     dest.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="tras_fmu_stage_") as stage_dir:
         stage = Path(stage_dir)
         script, project_files = _stage(recipe, stage)
+        if compiled:
+            project_files += compile_cores(stage, recipe.packages, group_name(recipe.entry_script), cache_dir())
         raw = _run_pythonfmu(script, project_files, stage / "out", recipe)
         files = read_zip(raw)
     variables = slave_class(recipe).VARIABLES
