@@ -8,18 +8,19 @@ controller gets them from the rotors depends on ``rotor_model``:
   table's force at that PWM.
 - :class:`RotorSpeedActuation` (``rotor_model = 1``, for the rig's rotors, :mod:`fmu_plant.model.rotor`): a rotor's
   thrust follows its speed, which lags the PWM by 0.15-1.5 s. Each rotor gets an inner speed loop: the demanded
-  thrust becomes a demanded speed w_d (the table's speed at that thrust), and the PWM that makes the rotor
-  model's speed approach it at the rate ``bandwidth``,
+  thrust becomes a demanded speed (the table's speed at that thrust), filtered where the table gives little
+  thrust per rpm (:class:`SpeedLoopTuning`), and the PWM that makes the rotor model's speed approach the
+  filtered demand w_d at the rate ``bandwidth``,
 
       u = u_ss(w) + bandwidth (w_d - w) / K,   so that   dw/dt = K (u - u_ss(w)) = bandwidth (w_d - w),
 
-  the exact inverse of the rotor model (feedback linearisation) with its speed w from the tachometer, or from
-  the controller's own copy of the rotor model where there is none: with ``use_tachometers = false``, and for a
-  tachometer input that still reads what it read at initialisation (not connected, or its rotor not turning
-  yet: a connected one moves as soon as its rotor spins up, a loose one never does). The motors'
-  reaction torques are compensated: the main rotor's PWM is set first, with the tail's last PWM, then the tail
-  rotor's, with the main's new one. The EKF predicts with the thrust F(w) at the rotor speed and the reaction
-  torques of the PWMs applied.
+  the exact inverse of the rotor model (feedback linearisation). Its speed w is a speed observer's: the
+  controller's own copy of the rotor model, corrected towards the tachometer's reading once that is live, or
+  alone with ``use_tachometers = false`` and for a tachometer input that still reads what it read at
+  initialisation (not connected, or its rotor not turning yet: a connected one moves as soon as its rotor
+  spins up, a loose one never does). The motors' reaction torques are compensated: the main rotor's PWM is
+  set first, with the tail's last PWM, then the tail rotor's, with the main's new one. The EKF predicts with
+  the thrust F(w) at the observed speed and the reaction torques of the PWMs applied.
 
 Both give, per sample, the PWMs ``u_main``, ``u_tail`` (1), the thrusts demanded of the rotors
 ``F_phi_cmd``, ``F_psi_cmd`` (N), the speeds demanded of them ``omega_main_cmd``, ``omega_tail_cmd`` (rpm), and
@@ -150,9 +151,9 @@ class SpeedLoop:
         u = inverse.pwm_for_speed(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
         return saturate(u), self.speed_demand, saturated
 
-    def advance_model(self, u: float, T_s: float) -> None:
+    def advance_model(self, u: float) -> None:
         """Step the speed estimate over one sample (explicit Euler) with the PWM ``u``."""
-        self.speed_estimate += T_s * self.K * (u - self.inverse.pwm_for_speed(self.speed_estimate))
+        self.speed_estimate += self.T_s * self.K * (u - self.inverse.pwm_for_speed(self.speed_estimate))
 
 
 class RotorSpeedActuation(Actuation):
@@ -216,8 +217,8 @@ class RotorSpeedActuation(Actuation):
         R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
                                        self.k_react_tail)
         applied = (self.tail.inverse.force_at_speed(w_tail) + R_phi, self.main.inverse.force_at_speed(w_main) + R_psi)
-        self.main.advance_model(self.u_main, self.T_s)
-        self.tail.advance_model(self.u_tail, self.T_s)
+        self.main.advance_model(self.u_main)
+        self.tail.advance_model(self.u_tail)
         return applied
 
     def snapshot(self) -> dict[str, float]:
