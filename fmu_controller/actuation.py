@@ -8,18 +8,19 @@ controller gets them from the rotors depends on ``rotor_model``:
   table's force at that PWM.
 - :class:`RotorSpeedActuation` (``rotor_model = 1``, for the rig's rotors, :mod:`fmu_plant.model.rotor`): a rotor's
   thrust follows its speed, which lags the PWM by 0.15-1.5 s. Each rotor gets an inner speed loop: the demanded
-  thrust becomes a demanded speed w_d (the table's speed at that thrust), and the PWM that makes the rotor
-  model's speed approach it at the rate ``bandwidth``,
+  thrust becomes a demanded speed (the table's speed at that thrust), filtered where the table gives little
+  thrust per rpm (:class:`SpeedLoopTuning`), and the PWM that makes the rotor model's speed approach the
+  filtered demand w_d at the rate ``bandwidth``,
 
       u = u_ss(w) + bandwidth (w_d - w) / K,   so that   dw/dt = K (u - u_ss(w)) = bandwidth (w_d - w),
 
-  the exact inverse of the rotor model (feedback linearisation) with its speed w from the tachometer, or from
-  the controller's own copy of the rotor model where there is none: with ``use_tachometers = false``, and for a
-  tachometer input that still reads what it read at initialisation (not connected, or its rotor not turning
-  yet: a connected one moves as soon as its rotor spins up, a loose one never does). The motors'
-  reaction torques are compensated: the main rotor's PWM is set first, with the tail's last PWM, then the tail
-  rotor's, with the main's new one. The EKF predicts with the thrust F(w) at the rotor speed and the reaction
-  torques of the PWMs applied.
+  the exact inverse of the rotor model (feedback linearisation). Its speed w is a speed observer's: the
+  controller's own copy of the rotor model, corrected towards the tachometer's reading once that is live, or
+  alone with ``use_tachometers = false`` and for a tachometer input that still reads what it read at
+  initialisation (not connected, or its rotor not turning yet: a connected one moves as soon as its rotor
+  spins up, a loose one never does). The motors' reaction torques are compensated: the main rotor's PWM is
+  set first, with the tail's last PWM, then the tail rotor's, with the main's new one. The EKF predicts with
+  the thrust F(w) at the observed speed and the reaction torques of the PWMs applied.
 
 Both give, per sample, the PWMs ``u_main``, ``u_tail`` (1), the thrusts demanded of the rotors
 ``F_phi_cmd``, ``F_psi_cmd`` (N), the speeds demanded of them ``omega_main_cmd``, ``omega_tail_cmd`` (rpm), and
@@ -29,6 +30,8 @@ rotor's range.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import ClassVar
 
 from fmu_plant.model.parameters import RotorConstants
@@ -82,41 +85,75 @@ class StaticThrustActuation(Actuation):
         return self.maps.tail.force_at_zero, self.maps.main.force_at_zero
 
 
+@dataclass(frozen=True)
+class SpeedLoopTuning:
+    """The tuning of one rotor's speed loop: the loop's ``bandwidth`` (1/s), the speed observer's
+    ``observer_bandwidth`` (1/s: how fast the tachometer corrects the rotor model), and the demand filter's
+    ``demand_rate`` (rpm/s per N, 0 for none).
+
+    The demand filter is a first-order filter on the demanded speed whose bandwidth is demand_rate / S, S being
+    the table's thrust-to-speed gain dw/dF (rpm/N) at the demanded thrust: a step of the thrust demand moves the
+    speed demand at first at demand_rate rpm/s per N, wherever the rotor runs. Where the table is steep (little
+    thrust per rpm, near zero thrust) the filter is slow, so the noise of the thrust demand does not turn into
+    large speed and PWM swings; where it is flat the filter is fast and adds almost no lag."""
+
+    bandwidth: float
+    observer_bandwidth: float
+    demand_rate: float
+
+
+def per_sample_gain(bandwidth: float, T_s: float) -> float:
+    """The gain per sample, 1 - exp(-bandwidth T_s), of a first-order filter of ``bandwidth`` (1/s) sampled at
+    ``T_s`` (s): exact for a constant input, and never above 1 however fast the filter."""
+    return -math.expm1(-bandwidth * T_s)
+
+
 class SpeedLoop:
     """The inner speed loop of one rotor, on the controller's own table and nominal rotor gain K (rpm/s).
 
-    It keeps the controller's model of the rotor's speed (``model_speed``, rpm) and whether the tachometer is
-    live: its reading has moved from the one at initialisation (``initial_reading``)."""
+    It keeps the controller's estimate of the rotor's speed (``speed_estimate``, rpm): the rotor model stepped
+    with the PWM applied, corrected towards the tachometer's reading by the observer gain once the tachometer
+    is live (its reading has moved from the one at initialisation, ``initial_reading``); and the filtered speed
+    demand (``speed_demand``, rpm)."""
 
-    __slots__ = ("inverse", "K", "bandwidth", "model_speed", "initial_reading", "live")
-    STATE: ClassVar[tuple[str, ...]] = ("model_speed", "initial_reading", "live")
+    __slots__ = ("inverse", "K", "bandwidth", "observer_gain", "demand_rate", "T_s", "speed_estimate",
+                 "speed_demand", "initial_reading", "live")
+    STATE: ClassVar[tuple[str, ...]] = ("speed_estimate", "speed_demand", "initial_reading", "live")
 
-    def __init__(self, inverse: InverseThrustMap, K: float, bandwidth: float, initial_reading: float) -> None:
+    def __init__(self, inverse: InverseThrustMap, K: float, tuning: SpeedLoopTuning, T_s: float,
+                 initial_reading: float) -> None:
         self.inverse = inverse
-        self.K, self.bandwidth = K, bandwidth
-        self.model_speed = inverse.speed_at_zero
+        self.K, self.bandwidth, self.T_s = K, tuning.bandwidth, T_s
+        self.observer_gain = per_sample_gain(tuning.observer_bandwidth, T_s)
+        self.demand_rate = tuning.demand_rate
+        self.speed_estimate = self.speed_demand = inverse.speed_at_zero
         self.initial_reading, self.live = initial_reading, False
 
     def speed(self, reading: float, use_tachometer: bool) -> float:
-        """The speed (rpm) the loop works with: the tachometer's ``reading`` once it is live, else the model's."""
+        """The speed (rpm) the loop works with: the estimate, corrected with the tachometer's ``reading`` once it
+        is live."""
         if use_tachometer and (self.live or reading != self.initial_reading):
             self.live = True
-            return reading
-        return self.model_speed
+            self.speed_estimate += self.observer_gain * (reading - self.speed_estimate)
+        return self.speed_estimate
 
     def command(self, force: float, speed: float) -> tuple[float, float, bool]:
         """(PWM, demanded speed in rpm, demand beyond the rotor's range?) for the thrust ``force`` (N) at the rotor
-        speed ``speed`` (rpm)."""
+        speed ``speed`` (rpm); the speed demand passes the demand filter first."""
         inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
-        speed_demand = inverse.speed_for(force)
-        u = inverse.pwm_for_speed(speed) + self.bandwidth * (speed_demand - speed) / self.K
-        return saturate(u), speed_demand, saturated
+        target = inverse.speed_for(force)
+        slope = abs(inverse.speed_for.slope_at(force))
+        if self.demand_rate > 0.0 and slope > 0.0:
+            self.speed_demand += per_sample_gain(self.demand_rate / slope, self.T_s) * (target - self.speed_demand)
+        else:
+            self.speed_demand = target
+        u = inverse.pwm_for_speed(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
+        return saturate(u), self.speed_demand, saturated
 
-    def advance_model(self, u: float, T_s: float) -> None:
-        """Step the model's speed over one sample (explicit Euler) with the PWM ``u``, while it is in use."""
-        if not self.live:
-            self.model_speed += T_s * self.K * (u - self.inverse.pwm_for_speed(self.model_speed))
+    def advance_model(self, u: float) -> None:
+        """Step the speed estimate over one sample (explicit Euler) with the PWM ``u``."""
+        self.speed_estimate += self.T_s * self.K * (u - self.inverse.pwm_for_speed(self.speed_estimate))
 
 
 class RotorSpeedActuation(Actuation):
@@ -126,12 +163,12 @@ class RotorSpeedActuation(Actuation):
     UNCONNECTED_AFTER: ClassVar[float] = 1.0
     """s after activation: a tachometer still not live then is reported once in the log."""
 
-    def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, bandwidth_main: float,
-                 bandwidth_tail: float, l_t: float, l_m: float, use_tachometers: bool,
+    def __init__(self, maps: ControllerThrustMaps, T_s: float, nominal: RotorConstants, main: SpeedLoopTuning,
+                 tail: SpeedLoopTuning, l_t: float, l_m: float, use_tachometers: bool,
                  initial_readings: tuple[float, float], warnings: list[str]) -> None:
         super().__init__(maps)
-        self.main = SpeedLoop(maps.main, nominal.K_main, bandwidth_main, initial_readings[0])
-        self.tail = SpeedLoop(maps.tail, nominal.K_tail, bandwidth_tail, initial_readings[1])
+        self.main = SpeedLoop(maps.main, nominal.K_main, main, T_s, initial_readings[0])
+        self.tail = SpeedLoop(maps.tail, nominal.K_tail, tail, T_s, initial_readings[1])
         self.T_s = T_s
         self.k_react_main, self.k_react_tail = nominal.k_react_main, nominal.k_react_tail
         self.l_t, self.l_m = l_t, l_m
@@ -180,8 +217,8 @@ class RotorSpeedActuation(Actuation):
         R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
                                        self.k_react_tail)
         applied = (self.tail.inverse.force_at_speed(w_tail) + R_phi, self.main.inverse.force_at_speed(w_main) + R_psi)
-        self.main.advance_model(self.u_main, self.T_s)
-        self.tail.advance_model(self.u_tail, self.T_s)
+        self.main.advance_model(self.u_main)
+        self.tail.advance_model(self.u_tail)
         return applied
 
     def snapshot(self) -> dict[str, float]:
@@ -197,6 +234,6 @@ class RotorSpeedActuation(Actuation):
         super().restore(state)
         for rotor in ("main", "tail"):
             loop = getattr(self, rotor)
-            loop.model_speed, loop.initial_reading = (float(state[f"{rotor}.{name}"])
-                                                      for name in ("model_speed", "initial_reading"))
+            loop.speed_estimate, loop.speed_demand, loop.initial_reading = (
+                float(state[f"{rotor}.{name}"]) for name in ("speed_estimate", "speed_demand", "initial_reading"))
             loop.live = bool(state[f"{rotor}.live"])

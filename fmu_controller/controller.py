@@ -35,12 +35,14 @@ from fmu_plant.model.rotor import ROTOR_MODELS, lag_problems
 from fmu_plant.model.thrust import VENDOR_TABLES
 from fmu_plant.model.tras_model import TrasModel
 
-from .actuation import RotorSpeedActuation, StaticThrustActuation
+from .actuation import RotorSpeedActuation, SpeedLoopTuning, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
 from .ismc import IntegralSlidingMode
 from .reference import Move, ReferenceGenerator, move_problems
 from .thrust_map import ControllerThrustMaps
 
+SPEED_LOOP_TUNING = ("bandwidth", "observer_bandwidth", "demand_rate")
+"""The fields of :class:`SpeedLoopTuning`, each a parameter per rotor: ``bandwidth_main``, ..."""
 Q_NAMES = ("q_phi", "q_dphi", "q_psi", "q_dpsi", "q_z_phi", "q_z_psi")
 R_NAMES = ("r_phi", "r_psi")
 P0_NAMES = ("p0_phi", "p0_dphi", "p0_psi", "p0_dpsi", "p0_z_phi", "p0_z_psi")
@@ -66,9 +68,11 @@ PAPER_PSI_MOVES = (Move(6.0, 0.2, 4.0), Move(20.0, 0.4, 4.0), Move(50.0, 0.0, 4.
 """Pitch moves of the paper scenario: from rest (-0.49 rad) up to 0.2 rad, then 0.4 rad, then level."""
 
 POSITIVE_FIELDS: Final = ("T_s", "alpha_phi1", "alpha_phi0", "alpha_psi1", "alpha_psi0", "epsilon_phi", "epsilon_psi",
-                          "cos_psi_min", "bandwidth_main", "bandwidth_tail") + R_NAMES + P0_NAMES
+                          "cos_psi_min", "reach_band_phi", "reach_band_psi", "bandwidth_main", "bandwidth_tail",
+                          "observer_bandwidth_main", "observer_bandwidth_tail") + R_NAMES + P0_NAMES
 """The :class:`ControllerConfig` fields that must be positive."""
-NON_NEGATIVE_FIELDS: Final = ("t_on", "eta_phi", "eta_psi") + Q_NAMES
+NON_NEGATIVE_FIELDS: Final = ("t_on", "eta_phi", "eta_psi", "reach_gain_phi", "reach_gain_psi", "demand_rate_main",
+                              "demand_rate_tail") + Q_NAMES
 """The :class:`ControllerConfig` fields that must not be negative."""
 
 
@@ -92,11 +96,19 @@ class ControllerConfig:
     epsilon_phi: float = 0.1
     epsilon_psi: float = 0.1
     cos_psi_min: float = 0.25
+    reach_gain_phi: float = 0.0
+    reach_band_phi: float = 0.05
+    reach_gain_psi: float = 0.0
+    reach_band_psi: float = 0.05
     thrust_map_points: int = 21
     rotor_model: int = 0
     rotor_constants: RotorConstants = ROTOR_DEFAULTS
     bandwidth_main: float = 10.0
-    bandwidth_tail: float = 50.0
+    bandwidth_tail: float = 25.0
+    observer_bandwidth_main: float = 50.0
+    observer_bandwidth_tail: float = 50.0
+    demand_rate_main: float = 1e6
+    demand_rate_tail: float = 5e5
     use_tachometers: bool = True
     q_phi: float = 1e-10
     q_dphi: float = 1e-8
@@ -130,6 +142,10 @@ class ControllerConfig:
     def p0(self) -> tuple[float, ...]:
         """Diagonal of the initial error covariance P_0, in the squared units of x_e."""
         return tuple(getattr(self, name) for name in P0_NAMES)
+
+    def speed_loop(self, rotor: str) -> SpeedLoopTuning:
+        """The tuning of the ``rotor``'s (main or tail) speed loop, with ``rotor_model = 1``."""
+        return SpeedLoopTuning(*(getattr(self, f"{name}_{rotor}") for name in SPEED_LOOP_TUNING))
 
     @classmethod
     def scalar_names(cls) -> tuple[str, ...]:
@@ -222,8 +238,8 @@ class ControllerCore:
         if config.rotor_model == 1:
             p = config.parameters
             self.actuation: StaticThrustActuation | RotorSpeedActuation = RotorSpeedActuation(
-                self.maps, config.T_s, config.rotor_constants, config.bandwidth_main, config.bandwidth_tail, p.l_t,
-                p.l_m, config.use_tachometers, (omega_main0, omega_tail0), self.warnings)
+                self.maps, config.T_s, config.rotor_constants, config.speed_loop("main"), config.speed_loop("tail"),
+                p.l_t, p.l_m, config.use_tachometers, (omega_main0, omega_tail0), self.warnings)
         else:
             self.actuation = StaticThrustActuation(self.maps)
         self.ekf = ExtendedKalmanFilter(model, config.T_s, config.q, config.r, config.p0,
@@ -232,7 +248,9 @@ class ControllerCore:
             model, config.T_s, alpha_phi1=config.alpha_phi1, alpha_phi0=config.alpha_phi0,
             alpha_psi1=config.alpha_psi1, alpha_psi0=config.alpha_psi0, eta_phi=config.eta_phi,
             eta_psi=config.eta_psi, epsilon_phi=config.epsilon_phi, epsilon_psi=config.epsilon_psi,
-            cos_psi_min=config.cos_psi_min, warnings=self.warnings)
+            cos_psi_min=config.cos_psi_min, warnings=self.warnings,
+            reach_gain_phi=config.reach_gain_phi, reach_band_phi=config.reach_band_phi,
+            reach_gain_psi=config.reach_gain_psi, reach_band_psi=config.reach_band_psi)
         self.reference = ReferenceGenerator(config.phi_moves, config.psi_moves)
         self.activation_time = config.t_on - 1e-6 * config.T_s  # a sample at t_on up to rounding is active
         self.active = False

@@ -89,6 +89,12 @@ def _gain_parameters() -> tuple[Var, ...]:
             param(f"epsilon_{axis}", getattr(_DEFAULTS, f"epsilon_{axis}"),
                   f"Boundary layer epsilon_{axis} of tanh(s_{axis} / epsilon_{axis}); positive", "rad/s",
                   min=POSITIVE_MIN),
+            param(f"reach_gain_{axis}", getattr(_DEFAULTS, f"reach_gain_{axis}"),
+                  f"Gain of the {text} reaching term reach_gain (s - reach_band tanh(s / reach_band)) on "
+                  f"s_{axis} beyond its band; 0 is the paper's law", "1/s", min=0.0),
+            param(f"reach_band_{axis}", getattr(_DEFAULTS, f"reach_band_{axis}"),
+                  f"Band of s_{axis} within which the {text} reaching term stays negligible; positive", "rad/s",
+                  min=POSITIVE_MIN),
         ]
     return tuple(found)
 
@@ -98,9 +104,18 @@ def _rotor_parameters() -> tuple[Var, ...]:
     found = [param("rotor_model", _DEFAULTS.rotor_model, f"Controller design: {models}", min=0, max=max(ROTOR_MODELS)),
              param("use_tachometers", _DEFAULTS.use_tachometers, "With rotor_model = 1: the speed loops use the "
                    "tachometer inputs omega_main, omega_tail; false uses the controller's own rotor model")]
-    found += [param(f"bandwidth_{rotor}", getattr(_DEFAULTS, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} rotor's "
-                    "speed loop, with rotor_model = 1; positive", "1/s", min=POSITIVE_MIN)
-              for rotor in ("main", "tail")]
+    for rotor in ("main", "tail"):
+        found += [
+            param(f"bandwidth_{rotor}", getattr(_DEFAULTS, f"bandwidth_{rotor}"), f"Bandwidth of the {rotor} "
+                  "rotor's speed loop, with rotor_model = 1; positive", "1/s", min=POSITIVE_MIN),
+            param(f"observer_bandwidth_{rotor}", getattr(_DEFAULTS, f"observer_bandwidth_{rotor}"), "Bandwidth "
+                  f"at which the {rotor} tachometer corrects the controller's rotor model (the speed observer), "
+                  "with rotor_model = 1 and use_tachometers; positive", "1/s", min=POSITIVE_MIN),
+            param(f"demand_rate_{rotor}", getattr(_DEFAULTS, f"demand_rate_{rotor}"), "Rate at which a step of "
+                  f"the {rotor} rotor's thrust demand first moves its filtered speed demand (the filter's "
+                  "bandwidth is this over the table's dw/dF), with rotor_model = 1; 0 is no filter", "rpm/(s.N)",
+                  min=0.0),
+        ]
     found += [dataclasses.replace(v, description=f"Nominal model: {v.description}") for v in ROTOR_PARAMETERS]
     return tuple(found)
 
