@@ -170,7 +170,8 @@ def test_the_installed_wheel_runs_from_an_empty_folder(installed: Path, empty: P
     ran = in_empty_folder(installed, empty, "tras-cosim", "run", str(scenario), "-q").stdout
     assert "report and figures: results/short/report.md" in ran
     report = (empty / "results" / "short" / "report.md").read_text()
-    assert "**Verdict: the 2 claims of the paper that apply are all met; the steady-state claims do not apply" in report
+    assert ("**Verdict: tracking met, actuation met.** In detail: the 2 claims of the paper that apply are all met; "
+            "the steady-state claims do not apply") in report
     assert len(list((empty / "results" / "short").glob("fig*.png"))) == 9  # the paper's 6 and Figs. 12-14
 
     listing = in_empty_folder(installed, empty, "tras-cosim", "--help").stdout

@@ -79,7 +79,8 @@ def test_scenarios_meet_the_papers_claims(main_job: MainJob, name: str) -> None:
     assert meets_claims(metrics)
     assert metrics["steady_seconds"] > 5.0 and metrics["transient_max_phi"] > 0.0
     report = (folder / "report.md").read_text()
-    assert "**Verdict: the paper's claims are all met.**" in report
+    assert ("**Verdict: tracking met, actuation met.** In detail: the paper's claims are all met; the actuation "
+            "targets are met.") in report
     for figure in ("fig06_azimuth_tracking", "fig07_pitch_tracking", "fig08_tracking_errors",
                    "fig09_control_inputs", "fig10_angular_velocities", "fig11_disturbance_torques"):
         assert (folder / f"{figure}.png").stat().st_size > 10_000
@@ -102,8 +103,9 @@ def test_a_run_without_steady_state_says_which_claims_do_not_apply(fmus: Path, t
     assert math.isnan(metrics["steady_max_phi"]) and metrics["samples_steady"] == 0 and meets_claims(metrics)
     assert main(["report", str(out)]) == 0
     report = (out / "report.md").read_text()
-    assert ("**Verdict: the 2 claims of the paper that apply are all met; the steady-state claims do not apply "
-            "(no window where both references were constant for 3 s).**") in report
+    assert ("**Verdict: tracking met, actuation met.** In detail: the 2 claims of the paper that apply are all "
+            "met; the steady-state claims do not apply (no window where both references were constant for 3 s); the "
+            "actuation targets are met.") in report
     assert report.count("| n/a | not applicable: no window where both references were constant for 3 s |") == 2
     assert "NOT" not in report and "nan" not in report
 
@@ -301,7 +303,7 @@ def test_the_readme_one_liner_builds_validates_runs_and_reports(main_job: MainJo
                                                                           "TrasClosedLoop.ssp"}
     assert main_job.stdout.count("no problems found") == 2
     summary = (main_job.results / "REPORT.md").read_text()
-    assert summary.count("| yes |") == len(MAIN_SCENARIOS) and "**no**" not in summary
+    assert summary.count("| tracking met, actuation met |") == len(MAIN_SCENARIOS) and "**" not in summary
     for scenario in MAIN_SCENARIOS:
         assert (main_job.results / scenario / "results.csv").stat().st_size > 1_000_000
         assert f"[{scenario}]({scenario}/report.md)" in summary
