@@ -15,7 +15,6 @@ from .actuation_metrics import (  # noqa: E402
     ACTUATION_CLAIMS,
     ACTUATION_DEFINITIONS,
     PWM_LIMIT,
-    actuation_metrics,
     actuation_results,
     actuation_verdict,
     closed_loop_metrics,
@@ -47,12 +46,11 @@ def _axes(title: str, rows: int = 1):
     return fig, axes[:, 0]
 
 
-def write_figures(run: RunData) -> list[Path]:
+def write_figures(run: RunData, notes: dict[str, str]) -> list[Path]:
     """The six figures of the paper and Figs. 12-14 (:mod:`cosim.analysis.control_figures`), as PNG files in the run's
-    folder."""
+    folder, with the ``notes`` of :func:`figure_notes`."""
     t, out = run["time"], run.folder
     paths = [out / name for name, _ in FIGURES]
-    notes = figure_notes(run)
     for (axis, label), path, (_, title) in zip((("phi", "azimuth"), ("psi", "pitch")), paths[:2], FIGURES[:2],
                                                strict=True):
         fig, (ax, zoom) = _axes(title, 2)
@@ -135,8 +133,9 @@ def model_differences(run: RunData) -> list[str]:
             or (name.startswith("thrust_scale_") and value != 1.0)]
 
 
-def figure_notes(run: RunData) -> dict[str, str]:
-    """What a reader needs to read Figs. 8, 9 and 11 right, by figure file name (figure and report alike)."""
+def figure_notes(run: RunData, metrics: dict[str, float]) -> dict[str, str]:
+    """What a reader needs to read Figs. 8, 9 and 11 right, by figure file name (figure and report alike); the
+    actuation figures come from the run's ``metrics`` (:func:`closed_loop_metrics`)."""
     notes = {}
     count = encoder_count(run)
     if count:
@@ -145,14 +144,13 @@ def figure_notes(run: RunData) -> dict[str, str]:
             f"One encoder count is 2π/{counts:g} = {count * 1e3:.2f} mrad. The controller sees each angle only "
             "to within a count, so a steady error that saws within about ± half a count "
             f"(±{count / 2 * 1e3:.2f} mrad, the shaded band) is the sensor's resolution, not a tracking fault.")
-    actuation = actuation_metrics(run.columns, run.data, run.t_on)
     notes[FIGURES[3][0]] = (
         "After t_on + 1 s the PWM is at a limit (dashed red) "
-        + " and ".join(f"{100 * actuation[f'at_limit_{rotor}']:.1f} % of the time ({rotor})"
+        + " and ".join(f"{100 * metrics[f'at_limit_{rotor}']:.1f} % of the time ({rotor})"
                        for rotor in ("main", "tail"))
         + "; its RMS above 5 Hz is "
-        + " and ".join(f"{actuation[f'hf_rms_{rotor}']:.3f} ({rotor})" for rotor in ("main", "tail"))
-        + f": actuation {actuation_verdict(actuation)} (targets: at most 1 % and 0.05).")
+        + " and ".join(f"{metrics[f'hf_rms_{rotor}']:.3f} ({rotor})" for rotor in ("main", "tail"))
+        + f": actuation {actuation_verdict(metrics)} (targets: at most 1 % and 0.05).")
     differences = model_differences(run)
     note = ("z_phi_hat and z_psi_hat are the EKF's estimates of every torque the controller's nominal model "
             "does not explain: the injected torque plus the effect of any difference between the plant and "
@@ -231,8 +229,8 @@ def verdict_text(metrics: dict[str, float]) -> str:
     return f"the {len(applying)} claims of the paper that apply are {met}; {skipped}"
 
 
-def report_text(run: RunData, metrics: dict[str, float]) -> str:
-    """The Markdown report of one run."""
+def report_text(run: RunData, metrics: dict[str, float], notes: dict[str, str]) -> str:
+    """The Markdown report of one run, from its metrics (:func:`closed_loop_metrics`) and figure notes."""
     meta = run.meta
     results = claim_results(metrics)
     rtf = meta.get("real_time_factor")
@@ -291,7 +289,6 @@ def report_text(run: RunData, metrics: dict[str, float]) -> str:
     ]
     lines += [f"- {line}" for line in METRIC_DEFINITIONS + ACTUATION_DEFINITIONS]
     lines += ["", "## Figures", ""]
-    notes = figure_notes(run)
     drawn = [(name, title) for name, title in CONTROL_FIGURES if (run.folder / name).is_file()]
     for name, title in (*FIGURES, *drawn):
         lines += [f"![{title}]({name})", ""]
@@ -304,9 +301,10 @@ def write_report(folder: Path) -> Path:
     """Figures and ``report.md`` for one results folder; returns the report's path."""
     run = read_run(folder)
     metrics = closed_loop_metrics(run.columns, run.data, run.t_on)
-    write_figures(run)
+    notes = figure_notes(run, metrics)
+    write_figures(run, notes)
     path = Path(folder) / "report.md"
-    path.write_text(report_text(run, metrics))
+    path.write_text(report_text(run, metrics, notes))
     return path
 
 
