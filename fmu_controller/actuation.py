@@ -143,8 +143,8 @@ class SpeedLoop:
         inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
         target = inverse.speed_for(force)
-        slope = abs(inverse.speed_for.slope_at(force))
-        if self.demand_rate > 0.0 and slope > 0.0:
+        slope = abs(inverse.speed_for.slope_at(force)) if self.demand_rate > 0.0 else 0.0
+        if slope > 0.0:
             self.speed_demand += per_sample_gain(self.demand_rate / slope, self.T_s) * (target - self.speed_demand)
         else:
             self.speed_demand = target
