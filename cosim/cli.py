@@ -321,10 +321,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_identification_parsers(sub: Any) -> None:
     """``experiment ident`` and ``identify``."""
-    from .identify.commands import DEFAULT_EXPERIMENT_DIR
+    from .identify.defaults import (
+        DEFAULT_EXPERIMENT_DIR,
+        DEFAULT_PARAMETERS,
+        FIT_SPACING,
+        MAX_EVALUATIONS,
+        NOT_CONVERGED,
+    )
     from .identify.excitation import SAFE
-    from .identify.fit import DEFAULT_PARAMETERS, FIT_SPACING, MAX_EVALUATIONS
-    from .identify.report import NOT_CONVERGED
 
     p = sub.add_parser("experiment", help="design and simulate an identification experiment ('experiment ident')")
     kinds = p.add_subparsers(dest="kind", metavar="KIND", required=True)

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from fmu_plant.model.parameters import DEFAULTS, ROTOR_DEFAULTS
 
-from ..identify.fit import DEFAULT_PARAMETERS, identify
+from ..identify.defaults import DEFAULT_PARAMETERS
+from ..identify.fit import identify
 from ..identify.plant_run import plant_fmu_path
 from ..identify.synthetic import record
 

@@ -8,6 +8,7 @@
 - :mod:`.pool`: the plant simulations of a finite-difference Jacobian on worker processes;
 - :mod:`.synthetic`: the plant FMU's own response to the excitation, as an experiment;
 - :mod:`.report`: ``identified.toml``, ``report.md`` and the figures (:mod:`.files`: each whole or absent);
+- :mod:`.defaults`: the commands' defaults and marks, light enough for the CLI's parser;
 - :mod:`.commands`: what ``tras-cosim experiment ident`` and ``tras-cosim identify`` do (``cosim.cli`` parses them).
 
 It uses the master's pieces (``run/``), the scenarios (``system/``) and the campaigns' worker initialiser

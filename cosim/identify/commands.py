@@ -19,16 +19,21 @@ from fmpy import read_model_description
 from ..common.errors import ConfigError
 from ..system.scenario import SCENARIO_DIR, Scenario, load_scenario, load_start_values, read_named_toml
 from ..system.scenario_check import check_scenario
+from .defaults import (
+    DEFAULT_IDENTIFY_DIR,
+    DEFAULT_PARAMETERS,
+    FIT_SPACING,
+    MAX_EVALUATIONS,
+    NOT_CONVERGED,
+)
 from .excitation import MIN_DURATION, SAFE
 from .experiment import MAX_PERIOD, MIN_PERIOD, read_experiment, write_csv_atomically, write_experiment
-from .fit import DEFAULT_PARAMETERS, FIT_SPACING, MAX_EVALUATIONS, identify
+from .fit import identify
 from .plant_run import plant_fmu_path
-from .report import IDENTIFIED, NOT_CONVERGED, write_outputs
+from .report import IDENTIFIED, write_outputs
 from .synthetic import record
 
 PLANT = "plant"
-DEFAULT_EXPERIMENT_DIR = Path("results") / "experiment-ident"
-DEFAULT_IDENTIFY_DIR = Path("results") / "identify"
 
 
 def plant_start_values(reference: str | None, fmu: Path) -> dict[str, Any]:

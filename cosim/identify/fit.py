@@ -28,16 +28,12 @@ import numpy as np
 from scipy import optimize
 
 from ..system.scenario_check import closest
+from .defaults import FIT_SPACING, MAX_EVALUATIONS
 from .experiment import ANGLES, Experiment, ExperimentError
 from .plant_run import PlantRun, PlantRunFailed, fit_points
 from .pool import SimulationPool, pool_workers
 from .statistics import FitParameter, FitResult, covariance_of
 
-DEFAULT_PARAMETERS = ("c_phi", "c_psi", "k_phi")
-"""The paper's Table 1."""
-FIT_SPACING = 0.01
-"""s between fit points where the PWM holds (at least the sample period): 100 per second resolve the plant's
-slowest-to-fastest dynamics (0.15 s rotor lags up to 4 s azimuth swings), and cost a tenth of every 1 ms sample."""
 FIT_SUBSTEP = 0.005
 """s: the plant's RK4 substep during the fit (``max_substep``), unless the start values set one. Against the 1 ms
 default, over the 60 s experiment, it changes the angles by less than 1e-10 rad with rotor_model = 0 and 1.1e-6 rad
@@ -58,8 +54,6 @@ recording hides), the fit starts again from that estimate with each signal weigh
 likelihood estimate for unknown noise levels per signal."""
 MIN_REWEIGHT = 1e-2
 """A reweighted signal's sigma is at least this share of its noise level (a noiseless tachometer's RMS is ~0)."""
-MAX_EVALUATIONS = 50
-"""The solver's evaluations at most (its Jacobians not counted): the target fits need 6 to 8."""
 FAILED_RESIDUAL = 1e3
 """Residual of every point for trial values the plant refuses: far worse than any fit, so the step is refused."""
 

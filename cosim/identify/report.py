@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..system.scenario_writer import toml_key, toml_value  # noqa: E402
+from .defaults import NOT_CONVERGED  # noqa: E402
 from .files import write_atomically  # noqa: E402
 from .statistics import CORRELATION_LIMIT, FitResult  # noqa: E402
 
@@ -24,7 +25,6 @@ IDENTIFIED = "identified.toml"
 REPORT = "report.md"
 FIGURE_FIT = "fit_signals.png"
 FIGURE_RESIDUALS = "fit_residuals.png"
-NOT_CONVERGED = "NOT CONVERGED"
 UNITS = {"phi_m": "rad", "psi_m": "rad", "omega_main": "rpm", "omega_tail": "rpm"}
 LABELS = {"phi_m": "azimuth phi", "psi_m": "pitch psi", "omega_main": "main rotor speed",
           "omega_tail": "tail rotor speed"}

@@ -10,9 +10,10 @@ from reference_plant import reference_plant
 
 from cosim.bench.identify import ROTOR_TRUTH, SENSORS, TRUTH
 from cosim.cli import main
+from cosim.identify.defaults import DEFAULT_PARAMETERS
 from cosim.identify.excitation import SAFE, design
 from cosim.identify.experiment import check_experiment, read_experiment
-from cosim.identify.fit import DEFAULT_PARAMETERS, identify
+from cosim.identify.fit import identify
 from cosim.identify.synthetic import record
 
 NOISELESS = {"encoder_counts": 0}

@@ -11,7 +11,8 @@ import pytest
 from cosim.bench.identify import TRUTH
 from cosim.cli import main
 from cosim.common.errors import ConfigError
-from cosim.identify.fit import DEFAULT_PARAMETERS, identify
+from cosim.identify.defaults import DEFAULT_PARAMETERS
+from cosim.identify.fit import identify
 from cosim.identify.report import IDENTIFIED, write_outputs
 from cosim.identify.synthetic import record
 from cosim.sweep.campaign import load_campaign

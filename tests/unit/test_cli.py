@@ -89,3 +89,15 @@ def test_a_checkout_is_told_from_an_installed_package() -> None:
 def test_quiet_counts_before_or_after_the_command(arguments: list[str]) -> None:
     assert build_parser().parse_args(arguments).quiet
     assert not build_parser().parse_args([a for a in arguments if a != "-q"]).quiet
+
+
+def test_the_parser_loads_neither_scipy_nor_matplotlib() -> None:
+    """Every command starts fast: building the parser (for ``--help``, ``info``, ``run``) imports neither the fit's
+    scipy nor the report's matplotlib; the commands that need them import them when they run."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from cosim.cli import build_parser; build_parser(); "
+            "print(' '.join(m for m in ('scipy', 'matplotlib') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "", f"building the parser imported {loaded}"

@@ -1,0 +1,20 @@
+"""The identification commands' defaults and marks, in a module of their own that imports nothing heavy, so that
+``cosim.cli`` builds its parser without loading scipy and matplotlib (which the fit and the report need)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+DEFAULT_PARAMETERS = ("c_phi", "c_psi", "k_phi")
+"""The paper's Table 1."""
+FIT_SPACING = 0.01
+"""s between fit points where the PWM holds (at least the sample period): 100 per second resolve the plant's
+slowest-to-fastest dynamics (0.15 s rotor lags up to 4 s azimuth swings), and cost a tenth of every 1 ms sample."""
+MAX_EVALUATIONS = 50
+"""The solver's evaluations at most (its Jacobians not counted): the target fits need 6 to 8."""
+NOT_CONVERGED = "NOT CONVERGED"
+"""The mark of a fit that did not converge, in ``identified.toml``, ``report.md`` and the figures."""
+DEFAULT_EXPERIMENT_DIR = Path("results") / "experiment-ident"
+"""Where ``experiment ident`` writes, by default."""
+DEFAULT_IDENTIFY_DIR = Path("results") / "identify"
+"""Where ``identify`` writes, by default (a folder per experiment)."""
