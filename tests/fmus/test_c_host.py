@@ -18,6 +18,8 @@ from xml.etree import ElementTree as ET
 import fmpy
 import pytest
 
+from cosim.build.front_builder import compile_front, preferred_python
+
 pytestmark = pytest.mark.slow  # compiles a C host and runs both FMUs under valgrind
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi_host.c"
@@ -246,3 +248,21 @@ def test_a_python_host_older_than_the_fmu_needs_is_named(unpacked: dict[str, Pat
     refused, message = done.stdout.rstrip("\n").split(" ", 1)
     assert refused == "True" and "none fits: the Python running in this process is 3.10, older than 3.11" in message
     assert done.stderr.strip() == message
+
+
+def test_a_host_without_python_tries_the_compiled_cores_version_first(host: Path, unpacked: dict[str, Path],
+                                                                      tmp_path: Path) -> None:
+    """An FMU with compiled cores records the Python version they were built for and tries python3.Y on PATH
+    first, so that a host without Python loads the compiled cores, not their sources; the version needed
+    (3.11) and python3 follow. Shown with a front built for a version no machine has."""
+    folder = tmp_path / "TrasController"
+    shutil.copytree(unpacked["TrasController"], folder)
+    files = {f"resources/{name.name}": name.read_bytes() for name in (folder / "resources").iterdir() if name.is_file()}
+    assert preferred_python(files) == f"3.{sys.version_info.minor}"  # the building interpreter's, as built here
+    (folder / "binaries" / "linux64" / "TrasController.so").write_bytes(
+        compile_front((folder / "modelDescription.xml").read_bytes(), "3.99"))
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    line = no_python_found(host, folder, bare_environment(PATH=str(empty)))
+    assert ("none fits: python3.99 on PATH: not found; python3.11 on PATH: not found; python3 on PATH: not found."
+            in line)

@@ -55,7 +55,7 @@ typedef struct {
     const char *name;
 } Variable;
 
-#include "model.h" /* MODEL_IDENTIFIER, MIN_PYTHON, N_VARIABLES, VARIABLES[] */
+#include "model.h" /* MODEL_IDENTIFIER, MIN_PYTHON, PREFERRED_PYTHON, N_VARIABLES, VARIABLES[] */
 
 static const char *const TYPE_NAMES[] = {"no variable", "a Real", "an Integer", "a Boolean", "a String"};
 static const char *const CAUSALITY_NAMES[] = {"a parameter", "a calculated parameter", "an input", "an output",
@@ -598,7 +598,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     int ready = 1;
     {
         snprintf(probe, sizeof probe, "%s%s", folder, PROBE_SCRIPT);
-        ready = python_runtime_ensure(probe, MIN_PYTHON, why, sizeof why);
+        ready = python_runtime_ensure(probe, MIN_PYTHON, PREFERRED_PYTHON, why, sizeof why);
         if (!ready) {
             snprintf(text, sizeof text, "fmi2Instantiate: " MODEL_IDENTIFIER " needs Python " MIN_PYTHON " or newer with a "
                      "shared libpython and resources/requirements.txt installed; none fits: %s. Set "

@@ -8,8 +8,9 @@
    1. an initialised interpreter in the process (Py_IsInitialized found and true) is used as it is, if its
       version (Py_GetVersion) is the one needed or newer;
    2. otherwise the candidates are tried in this order: the interpreter named by $TRAS_COSIM_PYTHON (if the
-      variable is set, it is the only candidate); python3.X on PATH (X the minor version needed); python3 on
-      PATH. Each candidate runs "resources/find_python.py 3.X", which answers "ok<TAB>libpython path" when it
+      variable is set, it is the only candidate); python3.Y on PATH, Y the minor version the FMU's compiled
+      cores were built for (PREFERRED_PYTHON, so that they load rather than their sources), if it differs
+      from X; python3.X on PATH (X the minor version needed); python3 on PATH. Each candidate runs "resources/find_python.py 3.X", which answers "ok<TAB>libpython path" when it
       is Python 3.X or newer with a shared libpython and the FMU's requirements installed, or "no<TAB>why";
    3. the first that fits has its libpython loaded with RTLD_GLOBAL (its own extension modules, numpy's
       too, need its symbols) and is started with its own path as program name, so that sys.prefix and
@@ -165,23 +166,28 @@ static void add_reason(char *why, size_t size, const char *label, const char *re
     snprintf(why + used, size - used, "%s%s: %s", used ? "; " : "", label, reason);
 }
 
-int python_runtime_ensure(const char *probe_script, const char *version, char *why, size_t why_size) {
+int python_runtime_ensure(const char *probe_script, const char *version, const char *preferred, char *why,
+                          size_t why_size) {
     why[0] = '\0';
     if (python_is_running(RTLD_DEFAULT)) {
         return running_python_fits(version, why, why_size);
     }
-    char versioned[64], versioned_label[96];
+    char versioned[64], versioned_label[96], compiled[64], compiled_label[96];
     snprintf(versioned, sizeof versioned, "python%s", version);
     snprintf(versioned_label, sizeof versioned_label, "%s on PATH", versioned);
+    snprintf(compiled, sizeof compiled, "python%s", preferred);
+    snprintf(compiled_label, sizeof compiled_label, "%s on PATH", compiled);
     const char *named = getenv(PYTHON_VARIABLE);
-    const char *candidates[2][2] = {{versioned, versioned_label}, {"python3", "python3 on PATH"}};
-    int count = 2;
+    const char *candidates[3][2] = {{compiled, compiled_label}, {versioned, versioned_label},
+                                    {"python3", "python3 on PATH"}};
+    int first = strcmp(preferred, version) == 0 ? 1 : 0, count = 3;
     if (named != NULL && *named != '\0') {
         candidates[0][0] = named;
         candidates[0][1] = PYTHON_VARIABLE;
+        first = 0;
         count = 1;
     }
-    for (int i = 0; i < count; i++) {
+    for (int i = first; i < count; i++) {
         char label[4200], path[4096], answer[2048], reason[2048];
         int found = find_executable(candidates[i][0], path, sizeof path);
         if (found || count == 1) {
