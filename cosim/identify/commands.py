@@ -31,6 +31,7 @@ from .experiment import MAX_PERIOD, MIN_PERIOD, read_experiment, write_csv_atomi
 from .fit import identify
 from .plant_run import plant_fmu_path
 from .report import IDENTIFIED, write_outputs
+from .statistics import MISFIT_ADVICE
 from .synthetic import record
 
 PLANT = "plant"
@@ -119,6 +120,11 @@ def identify_experiment(experiment_file: Path, params: str = ",".join(DEFAULT_PA
           f"{result.seconds:.1f} s; " + ", ".join(f"RMS {s} {v:.3g}" for s, v in result.rms().items()))
     for problem in result.poorly_excited():
         print(f"poorly excited: {problem}")
+    misfits = result.misfits()
+    for misfit in misfits:
+        print(f"the model does not fit {misfit}")
+    if misfits:
+        print(MISFIT_ADVICE)
     print(f"written: {', '.join(str(p) for p in written)}")
     print(f"validate the controller on the fitted plant: tras-cosim run robust-rig --start-values "
           f"{shlex.quote(str(out / IDENTIFIED))}")

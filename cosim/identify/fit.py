@@ -222,6 +222,7 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
         base.setdefault(name, value)
     measured = np.column_stack([experiment.columns[name][points] for name in signals])
     sigma = np.array([noise_level(experiment.columns[name]) for name in signals])
+    noise_levels = dict(zip(signals, map(float, sigma), strict=True))
     run = PlantRun(fmu, experiment.u, experiment.time, outputs, base, points)
     pool = None
     try:
@@ -280,4 +281,5 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
         jacobians=problem.jacobians, seconds=time.perf_counter() - started, signals=signals,
         sigma=dict(zip(signals, map(float, sigma), strict=True)), points=points, measured=measured,
         simulated=simulated, initial_simulated=initial_simulated,
-        start_values={k: v for k, v in base.items() if k not in names}, at_bound=at_bound, notes=notes)
+        start_values={k: v for k, v in base.items() if k not in names}, at_bound=at_bound, notes=notes,
+        noise_levels=noise_levels)

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from ..system.scenario_writer import toml_key, toml_value  # noqa: E402
 from .defaults import NOT_CONVERGED  # noqa: E402
 from .files import write_atomically  # noqa: E402
-from .statistics import CORRELATION_LIMIT, FitResult  # noqa: E402
+from .statistics import CORRELATION_LIMIT, MISFIT_ADVICE, FitResult  # noqa: E402
 
 IDENTIFIED = "identified.toml"
 REPORT = "report.md"
@@ -67,6 +67,10 @@ def report_text(result: FitResult, source: str, rotor_model: int, samples: int, 
              "model fits)",
              ""]
     lines += [f"- note: {note}" for note in result.notes] + ([""] if result.notes else [])
+    misfits = result.misfits()
+    if misfits:
+        lines += [f"- **the model does not fit** {misfit}" for misfit in misfits]
+        lines += [f"- {MISFIT_ADVICE}", ""]
     lines += ["## Estimates", ""]
     rows = []
     for p, value, se, (low, high) in zip(result.parameters, result.values, result.standard_errors, result.intervals,

@@ -10,6 +10,12 @@ from scipy import stats
 
 CORRELATION_LIMIT = 0.95
 """A pair correlated beyond this is poorly separated by the experiment."""
+MISFIT_RATIO = 5.0
+"""A signal whose RMS at the estimate is more than this many times the recording's noise level is not fitted by
+the model (a parameter left out of the fit, or given a wrong start value)."""
+MISFIT_ADVICE = ("the estimates and their intervals assume a model that fits: give the parameters not fitted the "
+                 "rig's values (--start-values: masses, inertias, thrust scales, rotor_model), or fit more of them")
+"""What to do about a misfit, in the report and on the command line."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,8 @@ class FitResult:
     start_values: dict[str, Any]
     at_bound: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    noise_levels: dict[str, float] = field(default_factory=dict)
+    """Per signal, the recording's noise level (its unit), as estimated from the data before any reweighting."""
 
     @property
     def names(self) -> list[str]:
@@ -77,6 +85,14 @@ class FitResult:
         simulated = self.simulated if simulated is None else simulated
         return {name: float(np.sqrt(np.mean((simulated[:, j] - self.measured[:, j]) ** 2)))
                 for j, name in enumerate(self.signals)}
+
+    def misfits(self) -> list[str]:
+        """One text per signal the model does not fit: its RMS at the estimate beyond :data:`MISFIT_RATIO` times
+        the recording's noise level."""
+        rms = self.rms()
+        return [f"{name}: RMS {rms[name]:.3g} at the estimate, {rms[name] / noise:.3g} times the recording's "
+                f"noise level {noise:.3g}" for name, noise in self.noise_levels.items()
+                if rms[name] > MISFIT_RATIO * noise]
 
     def poorly_excited(self) -> list[str]:
         """One text per parameter the experiment does not pin down: a correlation beyond

@@ -12,7 +12,7 @@ from cosim.bench.identify import ROTOR_TRUTH, SENSORS, TRUTH
 from cosim.cli import main
 from cosim.identify.defaults import DEFAULT_PARAMETERS
 from cosim.identify.excitation import SAFE, design
-from cosim.identify.experiment import check_experiment, read_experiment
+from cosim.identify.experiment import check_experiment, read_experiment, write_experiment
 from cosim.identify.fit import identify
 from cosim.identify.synthetic import record
 
@@ -57,7 +57,7 @@ def test_with_quantised_noisy_encoders_the_fit_recovers_within_3_percent_and_cov
     # the residuals are the encoder noise and quantisation: 1 mrad and 1.53 mrad / sqrt(12)
     assert all(np.sqrt(1e-6 + (2 * np.pi / 4096) ** 2 / 12) == pytest.approx(rms, rel=0.1)
                for rms in result.rms().values())
-    assert not result.poorly_excited()
+    assert not result.poorly_excited() and not result.misfits()
 
 
 @pytest.mark.slow
@@ -82,6 +82,26 @@ def test_rotor_gains_off_by_20_percent_are_recovered_from_the_tachometers(plant_
     errors = relative_errors(result, truth)
     assert max(errors[name] for name in ROTOR_TRUTH) < 0.05
     assert max(errors[name] for name in DEFAULT_PARAMETERS) < 0.03
+    assert not result.misfits()  # 20 rpm of tachometer noise is the recording's own: the model fits
+
+
+@pytest.mark.slow
+def test_a_rig_unlike_the_start_values_is_named_a_misfit(plant_fmu: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture) -> None:
+    """A recording of a main rotor 15 % weaker than the start values say: the fitted dampings cannot make up for
+    it, the pitch is left far beyond its noise, and the command line and the report say so, with what to do."""
+    experiment, _ = record(plant_fmu, 24.0, 0.01, 3, {**TRUTH, **SENSORS, "noise_seed": 4, "thrust_scale_main": 0.85})
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), workers=0)
+    assert [misfit.split(":")[0] for misfit in result.misfits()][-1] == "psi_m"
+    rms, noise = result.rms()["psi_m"], result.noise_levels["psi_m"]
+    assert rms > 5 * noise and noise == pytest.approx(np.sqrt(1e-6 + (2 * np.pi / 4096) ** 2 / 12), rel=0.2)
+    path = tmp_path / "experiment.csv"
+    write_experiment(path, experiment)
+    assert main(["identify", str(path), "--out", str(tmp_path / "fit"), "--workers", "0",
+                 "--fmu-dir", str(plant_fmu.parent)]) == 0
+    printed = capsys.readouterr().out
+    assert "the model does not fit psi_m: RMS" in printed and "--start-values" in printed
+    assert "**the model does not fit** psi_m" in (tmp_path / "fit" / "report.md").read_text()
 
 
 def test_the_excitation_keeps_to_its_safe_ranges_and_starts_and_ends_at_rest() -> None:
