@@ -1,11 +1,11 @@
 """Output-error identification of plant parameters through the plant FMU (``scipy.optimize.least_squares``).
 
 The model is the plant FMU itself, driven by the recorded PWM from the recorded initial angles, at rest
-(:func:`initial_state`), with ideal encoders and no noise. The residuals are, per signal, (simulated - measured)
-/ sigma at the fit points (:func:`cosim.identify.plant_run.fit_points`: every :data:`FIT_SPACING` seconds and
-wherever the PWM changes): the encoder angles, and the rotor speeds where they are recorded and
-``rotor_model = 1``. sigma is each signal's noise level, estimated from the recording (:func:`noise_level`), so
-that the residuals are about 1 at the truth.
+(:func:`initial_state`), with ideal encoders and tachometers (:data:`IDEAL_SENSORS`). The residuals are, per
+signal, (simulated - measured) / sigma at the fit points (:func:`cosim.identify.plant_run.fit_points`: every
+:data:`FIT_SPACING` seconds and wherever the PWM changes): the encoder angles, and the rotor speeds where they are
+recorded and ``rotor_model = 1``. sigma is each signal's noise level, estimated from the recording
+(:func:`noise_level`), so that the residuals are about 1 at the truth.
 
 Parameters are fitted as multiples of a scale (their initial value, or a typical size where that is 0), within
 the bounds the modelDescription declares. The Jacobian is by forward differences, its columns simulated in
@@ -38,6 +38,8 @@ FIT_SUBSTEP = 0.005
 """s: the plant's RK4 substep during the fit (``max_substep``), unless the start values set one. Against the 1 ms
 default, over the 60 s experiment, it changes the angles by less than 1e-10 rad with rotor_model = 0 and 1.1e-6 rad
 with 1 (a thousandth of the encoder noise), and halves to thirds the time of a simulation (measured)."""
+IDEAL_SENSORS = {"encoder_counts": 0, "noise_std_phi": 0.0, "noise_std_psi": 0.0, "tacho_noise": 0.0}
+"""The fit's model has ideal encoders and tachometers, whatever the start values say: the recording has the noise."""
 REST_WINDOW = 1.0
 """s: the initial angles are the mean of the samples before the PWM first changes, at most this long."""
 ANGLE_SIGNALS = {"phi_m": "phi", "psi_m": "psi"}
@@ -215,8 +217,7 @@ def identify(experiment: Experiment, fmu: Path, names: list[str], rotor_model: i
     outputs = [ANGLE_SIGNALS.get(name, name) for name in signals]
     every = max(1, int(round(spacing / experiment.period)))
     points = fit_points(experiment.u, every)
-    base = {**start_values, "rotor_model": rotor_model, "encoder_counts": 0, "noise_std_phi": 0.0,
-            "noise_std_psi": 0.0}
+    base = {**start_values, "rotor_model": rotor_model, **IDEAL_SENSORS}
     base.setdefault("max_substep", FIT_SUBSTEP)
     for name, value in initial_state(experiment).items():
         base.setdefault(name, value)

@@ -59,8 +59,8 @@ def report_text(result: FitResult, source: str, rotor_model: int, samples: int, 
              f"- data: {samples} samples at {period * 1e3:.4g} ms; compared at {len(result.points)} points "
              f"(every {result.points[1] * period * 1e3 if len(result.points) > 1 else 0:.3g} ms where the PWM holds, "
              "and wherever it changes)",
-             f"- model: the plant FMU with rotor_model = {rotor_model}, ideal encoders, from rest at phi_0 = "
-             f"{result.start_values['phi_0']:.6g} rad, psi_0 = {result.start_values['psi_0']:.6g} rad",
+             f"- model: the plant FMU with rotor_model = {rotor_model}, ideal encoders and tachometers, from rest at "
+             f"phi_0 = {result.start_values['phi_0']:.6g} rad, psi_0 = {result.start_values['psi_0']:.6g} rad",
              "- variance of the weighted residuals: "
              + ", ".join(f"{name} {v:.4g}" for name, v in result.residual_variance.items())
              + f" ({result.dof} degrees of freedom in all; near 1 where a signal's sigma is its noise level and the "

@@ -82,7 +82,21 @@ def test_rotor_gains_off_by_20_percent_are_recovered_from_the_tachometers(plant_
     errors = relative_errors(result, truth)
     assert max(errors[name] for name in ROTOR_TRUTH) < 0.05
     assert max(errors[name] for name in DEFAULT_PARAMETERS) < 0.03
-    assert not result.misfits()  # 20 rpm of tachometer noise is the recording's own: the model fits
+    assert not result.misfits()
+
+
+@pytest.mark.slow
+def test_noisy_tachometers_in_the_start_values_stay_out_of_the_fits_model(plant_fmu: Path) -> None:
+    """Start values taken from a scenario with noisy sensors (robust-rig's 20 rpm): the fit's model has ideal
+    tachometers, so the speeds' residuals are the recording's noise alone, not that and the model's own."""
+    sensors = {**SENSORS, "tacho_noise": 20.0, "rotor_model": 1}
+    experiment, _ = record(plant_fmu, 24.0, 0.01, 2, {**TRUTH, **sensors, "noise_seed": 2})
+    result = identify(experiment, plant_fmu, list(DEFAULT_PARAMETERS), rotor_model=1, start_values=sensors,
+                      workers=0)
+    assert result.start_values["tacho_noise"] == 0.0
+    rms = result.rms()
+    assert rms["omega_main"] == pytest.approx(20.0, rel=0.1) and rms["omega_tail"] == pytest.approx(20.0, rel=0.1)
+    assert not result.misfits()  # the tachometers' noise is the recording's own: the model fits
 
 
 @pytest.mark.slow
