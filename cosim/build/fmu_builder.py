@@ -32,7 +32,7 @@ from ..common.paths import build_dir
 from . import fmu_recipes
 from .fmu_recipes import RECIPES, FmuRecipe
 from .front_builder import add_front
-from .mypyc_build import cache_dir, compile_cores, group_name
+from .mypyc_build import cache_dir, compile_cores, compiled_python, group_name
 from .ssp import write_ssp
 from .units import UNIT_EXPONENTS
 
@@ -69,7 +69,7 @@ def build_fmu(recipe: FmuRecipe, dest: Path, compiled: bool = True) -> Path:
         files = read_zip(raw)
     variables = slave_class(recipe).VARIABLES
     files["modelDescription.xml"] = complete_model_description(files["modelDescription.xml"], variables)
-    files = add_front(files)
+    files = add_front(files, compiled_python(files))
     target = dest / recipe.file_name
     target.write_bytes(_content_addressed(files))
     return target

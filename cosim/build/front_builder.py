@@ -8,7 +8,7 @@ as ``model.h``, from the FMU's own ``modelDescription.xml``, so it cannot drift 
 Reproducible: the sources are compiled from fixed relative names in a scratch folder, without debug
 information, so the same sources, modelDescription and compiler give the same bytes. The binary records
 the Python version the FMU needs (:data:`find_python.MIN_PYTHON`) and, for an FMU with compiled cores, the
-version whose ABI they were compiled for (:func:`preferred_python`, tried first by a host without Python),
+version whose ABI they were compiled for (``preferred``, tried first by a host without Python),
 never a path of the building machine or its interpreter, so builds from any folder or machine are identical,
 and ``--no-compile`` builds from any interpreter too.
 """
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import subprocess
 import tempfile
@@ -52,18 +51,6 @@ class FrontBuildError(RuntimeError):
 
 def _c_string(text: str) -> str:
     return json.dumps(text)  # a JSON string of printable text is a valid C string literal
-
-
-def preferred_python(files: dict[str, bytes]) -> str | None:
-    """The Python version (``"3.12"``) the FMU's compiled cores were built for, from their manifest's extension
-    suffix (``.cpython-312-x86_64-linux-gnu.so``); None for an FMU without compiled cores."""
-    from .mypyc_build import MANIFEST  # here: mypyc_build takes the compiler from this module
-
-    manifest = files.get(f"resources/{MANIFEST}")
-    if manifest is None:
-        return None
-    found = re.search(r"cpython-3(\d+)", json.loads(manifest)["ext_suffix"])
-    return f"3.{found.group(1)}" if found else None
 
 
 def model_header(model_description: bytes, preferred: str | None = None) -> str:
@@ -122,13 +109,14 @@ def compile_front(model_description: bytes, preferred: str | None = None) -> byt
         return (work / "front.so").read_bytes()
 
 
-def add_front(files: dict[str, bytes]) -> dict[str, bytes]:
-    """The FMU's files with the front as its Linux binary, pythonfmu's binary beside it and the probe."""
+def add_front(files: dict[str, bytes], preferred: str | None = None) -> dict[str, bytes]:
+    """The FMU's files with the front as its Linux binary, pythonfmu's binary beside it and the probe;
+    ``preferred``: the Python version of the FMU's compiled cores (:func:`model_header`)."""
     root = ET.fromstring(files["modelDescription.xml"])
     identifier = root.find("CoSimulation").get("modelIdentifier")
     binary = f"binaries/linux64/{identifier}.so"
     files = dict(files)
     files[f"binaries/linux64/{INNER_LIBRARY}"] = files[binary]
-    files[binary] = compile_front(files["modelDescription.xml"], preferred_python(files))
+    files[binary] = compile_front(files["modelDescription.xml"], preferred)
     files[f"resources/{PROBE}"] = (FRONT_DIR / PROBE).read_bytes()
     return files

@@ -30,6 +30,7 @@ import hashlib
 import importlib.machinery
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -70,6 +71,15 @@ print(json.dumps([[e.name, list(e.sources)] for e in extensions]))
 
 class CompileError(RuntimeError):
     """The cores could not be compiled: what failed, and its output."""
+
+
+def compiled_python(files: dict[str, bytes]) -> str | None:
+    """The Python version (``"3.12"``) an FMU's compiled cores were built for, from the extension suffix in their
+    manifest (``.cpython-312-x86_64-linux-gnu.so``); None for an FMU without compiled cores (``files``: the FMU's,
+    by archive name)."""
+    manifest = files.get(f"resources/{MANIFEST}")
+    found = None if manifest is None else re.search(r"cpython-3(\d+)", json.loads(manifest)["ext_suffix"])
+    return f"3.{found.group(1)}" if found else None
 
 
 def group_name(entry_script: str) -> str:

@@ -18,7 +18,8 @@ from xml.etree import ElementTree as ET
 import fmpy
 import pytest
 
-from cosim.build.front_builder import compile_front, preferred_python
+from cosim.build.front_builder import compile_front
+from cosim.build.mypyc_build import compiled_python
 
 pytestmark = pytest.mark.slow  # compiles a C host and runs both FMUs under valgrind
 
@@ -258,7 +259,7 @@ def test_a_host_without_python_tries_the_compiled_cores_version_first(host: Path
     folder = tmp_path / "TrasController"
     shutil.copytree(unpacked["TrasController"], folder)
     files = {f"resources/{name.name}": name.read_bytes() for name in (folder / "resources").iterdir() if name.is_file()}
-    assert preferred_python(files) == f"3.{sys.version_info.minor}"  # the building interpreter's, as built here
+    assert compiled_python(files) == f"3.{sys.version_info.minor}"  # the building interpreter's, as built here
     (folder / "binaries" / "linux64" / "TrasController.so").write_bytes(
         compile_front((folder / "modelDescription.xml").read_bytes(), "3.99"))
     empty = tmp_path / "empty"
