@@ -76,8 +76,8 @@ class StaticThrustActuation(Actuation):
         self.u_tail, applied_phi, saturated_phi = maps.tail.command(F_phi)
         self.u_main, applied_psi, saturated_psi = maps.main.command(F_psi)
         self.F_phi_cmd, self.F_psi_cmd = F_phi, F_psi
-        self.omega_tail_cmd = maps.tail.speed_at(self.u_tail)
-        self.omega_main_cmd = maps.main.speed_at(self.u_main)
+        self.omega_tail_cmd = maps.tail.speed_at.at(self.u_tail)
+        self.omega_main_cmd = maps.main.speed_at.at(self.u_main)
         return applied_phi, applied_psi, saturated_phi, saturated_psi
 
     def idle(self, omega_main: float, omega_tail: float) -> tuple[float, float]:
@@ -142,18 +142,18 @@ class SpeedLoop:
         speed ``speed`` (rpm); the speed demand passes the demand filter first."""
         inverse = self.inverse
         saturated = not inverse.force_min < force < inverse.force_max
-        target = inverse.speed_for(force)
+        target = inverse.speed_for.at(force)
         slope = abs(inverse.speed_for.slope_at(force)) if self.demand_rate > 0.0 else 0.0
         if slope > 0.0:
             self.speed_demand += per_sample_gain(self.demand_rate / slope, self.T_s) * (target - self.speed_demand)
         else:
             self.speed_demand = target
-        u = inverse.pwm_for_speed(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
+        u = inverse.pwm_for_speed.at(speed) + self.bandwidth * (self.speed_demand - speed) / self.K
         return saturate(u), self.speed_demand, saturated
 
     def advance_model(self, u: float) -> None:
         """Step the speed estimate over one sample (explicit Euler) with the PWM ``u``."""
-        self.speed_estimate += self.T_s * self.K * (u - self.inverse.pwm_for_speed(self.speed_estimate))
+        self.speed_estimate += self.T_s * self.K * (u - self.inverse.pwm_for_speed.at(self.speed_estimate))
 
 
 class RotorSpeedActuation(Actuation):
@@ -216,7 +216,8 @@ class RotorSpeedActuation(Actuation):
         """The forces (N) over the next sample at the speeds (rpm), and the model's speeds stepped on."""
         R_phi, R_psi = reaction_forces(self.u_main, self.u_tail, self.l_t, self.l_m, self.k_react_main,
                                        self.k_react_tail)
-        applied = (self.tail.inverse.force_at_speed(w_tail) + R_phi, self.main.inverse.force_at_speed(w_main) + R_psi)
+        applied = (self.tail.inverse.force_at_speed.at(w_tail) + R_phi,
+                   self.main.inverse.force_at_speed.at(w_main) + R_psi)
         self.main.advance_model(self.u_main)
         self.tail.advance_model(self.u_tail)
         return applied

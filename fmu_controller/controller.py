@@ -38,7 +38,7 @@ from fmu_plant.model.tras_model import TrasModel
 from .actuation import RotorSpeedActuation, SpeedLoopTuning, StaticThrustActuation
 from .ekf import ExtendedKalmanFilter
 from .ismc import IntegralSlidingMode
-from .reference import Move, ReferenceGenerator, move_problems
+from .reference import Move, Reference, ReferenceGenerator, move_problems
 from .thrust_map import ControllerThrustMaps
 
 SPEED_LOOP_TUNING = ("bandwidth", "observer_bandwidth", "demand_rate")
@@ -51,7 +51,7 @@ MAX_MOVES = 6
 """Moves per axis that the FMU declares parameters for."""
 MIN_SAMPLE_TIME = MIN_TIME_STEP
 """s: the shortest sample time T_s."""
-MAX_SAMPLES_PER_STEP = 100_000
+MAX_SAMPLES_PER_STEP: Final = 100_000
 """Samples one communication step may hold: a step of 100 s at the default 1 ms sample time, longer than
 the 60 s experiment, so that the work of one call stays bounded."""
 MAX_COVARIANCE = 1e12
@@ -188,7 +188,7 @@ class ControllerConfig:
         return found
 
 
-GRID_TOLERANCE = 1e-6
+GRID_TOLERANCE: Final = 1e-6
 """Fraction of T_s by which a step's ends may miss a grid point and still count as on it (host rounding)."""
 
 
@@ -270,7 +270,7 @@ class ControllerCore:
         self.F_phi_cmd, self.F_psi_cmd = actuation.F_phi_cmd, actuation.F_psi_cmd
         self.omega_main_cmd, self.omega_tail_cmd = actuation.omega_main_cmd, actuation.omega_tail_cmd
 
-    def sample(self, t: float, phi_m: float, psi_m: float, reference: tuple[float, ...] | None = None,
+    def sample(self, t: float, phi_m: float, psi_m: float, reference: Reference | None = None,
                omega_main: float = 0.0, omega_tail: float = 0.0) -> None:
         """One sample at time ``t`` (s) with the encoder angles (rad) and the tachometers' speeds (rpm; used
         with ``rotor_model = 1`` and ``use_tachometers`` only).

@@ -23,7 +23,7 @@ to round-off.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 from fmu_plant.model.tras_model import TrasModel
 
@@ -33,11 +33,16 @@ STATE_NAMES = ("phi", "dphi", "psi", "dpsi", "z_phi", "z_psi")
 SIZE = len(STATE_NAMES)
 UPPER = tuple((i, k) for i in range(SIZE) for k in range(i, SIZE))
 """(row, column) of the 21 stored covariance entries, row by row on and above the diagonal."""
+Upper = tuple[float, float, float, float, float, float, float, float, float, float, float, float, float, float, float,
+              float, float, float, float, float, float]
+"""The 21 stored covariance entries (:data:`UPPER` order), a tuple of fixed length: compiled code keeps it unboxed."""
+State = tuple[float, float, float, float, float, float]
+"""An extended state x_e (:data:`STATE_NAMES` order), a tuple of fixed length like :data:`Upper`."""
 
 
-def upper_triangle(matrix: Sequence[Sequence[float]]) -> tuple[float, ...]:
+def upper_triangle(matrix: Sequence[Sequence[float]]) -> Upper:
     """The 21 entries of a symmetric 6x6 matrix on and above its diagonal, in :data:`UPPER` order."""
-    return tuple(float(matrix[i][k]) for i, k in UPPER)
+    return cast(Upper, tuple(float(matrix[i][k]) for i, k in UPPER))
 
 
 def full_matrix(upper: Sequence[float]) -> list[list[float]]:
@@ -52,7 +57,7 @@ class ExtendedKalmanFilter:
     """The EKF of eqs. (35)-(39): :meth:`correct` with a measurement, then :meth:`predict` with the input.
 
     ``q`` (6), ``r`` (2) and ``p0`` (6) are the diagonals of Q, R and P_0, in the squared units of the
-    state and measurement components; ``x0`` is the initial estimate. ``x`` is the estimate (list of 6)
+    state and measurement components; ``x0`` is the initial estimate. ``x`` is the estimate (:data:`State`)
     and ``p`` the covariance's 21 upper entries (:data:`UPPER` order); :meth:`covariance` gives P whole.
     """
 
@@ -62,16 +67,16 @@ class ExtendedKalmanFilter:
                  p0: Sequence[float], x0: Sequence[float]) -> None:
         self.model = model
         self.sample_time = float(sample_time)
-        self.x = [float(v) for v in x0]
-        self.p = tuple(float(p0[i]) if i == k else 0.0 for i, k in UPPER)
-        self.q = tuple(float(v) for v in q)
+        self.x: State = cast(State, tuple(float(v) for v in x0))
+        self.p: Upper = cast(Upper, tuple(float(p0[i]) if i == k else 0.0 for i, k in UPPER))
+        self.q = cast(State, tuple(float(v) for v in q))  # the diagonal of Q, one entry per state
         self.r_phi, self.r_psi = float(r[0]), float(r[1])
 
     def covariance(self) -> list[list[float]]:
         """The error covariance P (6x6, rows), in the squared units of x_e."""
         return full_matrix(self.p)
 
-    def correct(self, phi_m: float, psi_m: float) -> list[float]:
+    def correct(self, phi_m: float, psi_m: float) -> State:
         """Innovation with the encoder angles (rad), eqs. (37)-(39); returns the corrected estimate."""
         (p00, p01, p02, p03, p04, p05, p11, p12, p13, p14, p15, p22, p23, p24, p25,
          p33, p34, p35, p44, p45, p55) = self.p
@@ -89,8 +94,8 @@ class ExtendedKalmanFilter:
         l50, l51 = p05 * a00 + p25 * a01, p05 * a01 + p25 * a11
         x0, x1, x2, x3, x4, x5 = self.x
         d0, d1 = phi_m - x0, psi_m - x2
-        self.x = x = [x0 + l00 * d0 + l01 * d1, x1 + l10 * d0 + l11 * d1, x2 + l20 * d0 + l21 * d1,
-                      x3 + l30 * d0 + l31 * d1, x4 + l40 * d0 + l41 * d1, x5 + l50 * d0 + l51 * d1]
+        self.x = x = (x0 + l00 * d0 + l01 * d1, x1 + l10 * d0 + l11 * d1, x2 + l20 * d0 + l21 * d1,
+                      x3 + l30 * d0 + l31 * d1, x4 + l40 * d0 + l41 * d1, x5 + l50 * d0 + l51 * d1)
         # B = (I - L C) P: B_ij = P_ij - L_i0 P_0j - L_i1 P_2j, the entries that the next line needs.
         b00, b01, b02 = p00 - l00 * p00 - l01 * p02, p01 - l00 * p01 - l01 * p12, p02 - l00 * p02 - l01 * p22
         b03, b04, b05 = p03 - l00 * p03 - l01 * p23, p04 - l00 * p04 - l01 * p24, p05 - l00 * p05 - l01 * p25
@@ -162,7 +167,7 @@ class ExtendedKalmanFilter:
             g0 * m30 + g1 * m31 + g2 * m32 + g3 * m33 + g4 * m34 + g5 * m35 + q3, m34, m35,
             p44 + q4, p45, p55 + q5,
         )
-        self.x = [phi + T * dphi, dphi + T * ddphi, psi + T * dpsi, dpsi + T * ddpsi, z_phi, z_psi]
+        self.x = (phi + T * dphi, dphi + T * ddphi, psi + T * dpsi, dpsi + T * ddpsi, z_phi, z_psi)
 
     def snapshot(self) -> dict[str, Any]:
         """Estimate and covariance (6x6 rows) as JSON-safe lists."""
@@ -170,5 +175,5 @@ class ExtendedKalmanFilter:
 
     def restore(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`snapshot`."""
-        self.x = [float(v) for v in state["x"]]
+        self.x = cast(State, tuple(float(v) for v in state["x"]))
         self.p = upper_triangle(state["P"])

@@ -28,10 +28,12 @@ hold while that axis's PWM is saturated (anti-windup).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import ClassVar
 
 from fmu_plant.model.tras_model import TrasModel
+
+from .ekf import State
+from .reference import Reference
 
 
 def reaching(s: float, gain: float, band: float) -> float:
@@ -81,7 +83,7 @@ class IntegralSlidingMode:
         self.integral_phi = self.integral_psi = 0.0
         self.s_phi = self.s_psi = self.e_phi = self.e_psi = 0.0
 
-    def forces(self, x: Sequence[float], ref: Sequence[float]) -> tuple[float, float]:
+    def forces(self, x: State, ref: Reference) -> tuple[float, float]:
         """Thrusts (F_phi, F_psi) in N for the estimate x = [phi, dphi, psi, dpsi, z_phi, z_psi] and the
         reference ref = [phi_d, dphi_d, ddphi_d, psi_d, dpsi_d, ddpsi_d] (rad, rad/s, rad/s2)."""
         phi, dphi, psi, dpsi, z_phi, z_psi = x

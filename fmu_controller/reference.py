@@ -32,6 +32,10 @@ class Move:
         return self.start + self.duration
 
 
+Reference = tuple[float, float, float, float, float, float]
+"""Both axes' references, (phi, dphi, ddphi, psi, dpsi, ddpsi) in rad, rad/s, rad/s2: a tuple of fixed length, which
+compiled code passes unboxed."""
+
 FIELDS = ("start", "target", "duration")
 """The fields of a :class:`Move`, in the order of the FMU parameters ``<axis>_move<i>_<field>``."""
 
@@ -109,9 +113,11 @@ class ReferenceGenerator:
         self.phi.start(phi_0)
         self.psi.start(psi_0)
 
-    def evaluate(self, t: float) -> tuple[float, float, float, float, float, float]:
+    def evaluate(self, t: float) -> Reference:
         """(phi, dphi, ddphi, psi, dpsi, ddpsi) of the reference at time ``t`` (rad, rad/s, rad/s2)."""
-        return self.phi.evaluate(t) + self.psi.evaluate(t)
+        phi, dphi, ddphi = self.phi.evaluate(t)
+        psi, dpsi, ddpsi = self.psi.evaluate(t)
+        return phi, dphi, ddphi, psi, dpsi, ddpsi
 
     def snapshot(self) -> list[float]:
         """The generator's state: the start pose (rad)."""

@@ -44,7 +44,7 @@ class InverseThrustMap:
             return self.table.u[0], self.force_min, True
         if force >= self.force_max:
             return self.table.u[-1], self.force_max, True
-        return self.pwm_for(force), force, False
+        return self.pwm_for.at(force), force, False
 
 
 class ControllerThrustMaps:

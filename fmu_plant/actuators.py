@@ -1,9 +1,10 @@
 """The plant's two actuator models, as the RK4 integrator of :class:`fmu_plant.plant.PlantCore` sees them.
 
-Each model has two states per plant, one per rotor (tail first, as F_phi comes first), and for a held PWM gives a
-``stage(a_tail, a_main) -> (F_phi, F_psi, da_tail/dt, da_main/dt)`` function: the forces on the axes' levers (N)
-and the states' rates at a state. Forces, rates and states are floats: this runs four times per RK4 substep.
-Static thrust has no stage function (``None``): its states are the constant forces.
+Each model has two states per plant, one per rotor (tail first, as F_phi comes first). :meth:`hold` takes the PWMs
+for one step and says whether the states move; then ``stage(a_tail, a_main) -> (F_phi, F_psi, da_tail/dt,
+da_main/dt)`` gives the forces on the axes' levers (N) and the states' rates at a state, for the PWMs held. Forces,
+rates and states are floats, and both are methods of compiled classes: this runs four times per RK4 substep.
+Static thrust does not move (its states are the constant forces), so its stage is never called.
 
 - :class:`ThrustActuators` (``rotor_model = 0``, the paper's): the states are the thrusts F_phi, F_psi (N), each
   static (F = F_ss(u)) or behind a first-order lag of time constant tau (s): dF/dt = (F_ss(u) - F) / tau.
@@ -14,14 +15,12 @@ Static thrust has no stage function (``None``): its states are the constant forc
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
 
 from .model.parameters import RotorConstants
 from .model.rotor import RotorDynamics, reaction_forces
 from .model.saturation import saturate
 from .model.thrust import Interpolant, RotorCharacteristics
-
-Stage = Callable[[float, float], tuple[float, float, float, float]]
 
 
 class ThrustActuators:
@@ -35,31 +34,37 @@ class ThrustActuators:
         main, tail = rotors.main, rotors.tail
         self.force_main, self.force_tail = Interpolant(main.u, main.force), Interpolant(tail.u, tail.force)
         self.speed_main, self.speed_tail = Interpolant(main.u, main.speed), Interpolant(tail.u, tail.speed)
+        self.held = 0.0, 0.0
+        """The static thrusts (F_phi, F_psi) in N of the PWMs of the last :meth:`hold`."""
 
     def static_thrusts(self, u_main: float, u_tail: float) -> tuple[float, float]:
         """Steady-state (F_phi, F_psi) in N for the PWMs (saturated here)."""
-        return self.scale_tail * self.force_tail(saturate(u_tail)), self.scale_main * self.force_main(saturate(u_main))
+        return (self.scale_tail * self.force_tail.at(saturate(u_tail)),
+                self.scale_main * self.force_main.at(saturate(u_main)))
 
     def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:
         """The states (F_phi, F_psi) at rest under the PWMs."""
         return self.static_thrusts(u_main, u_tail)
 
-    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage | None, float, float]:
-        """The stage function for one step with these PWMs held (None when both rotors are static), and the states
-        to start it from (a static rotor jumps to its static thrust)."""
+    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[bool, float, float]:
+        """Hold these PWMs for one step: whether the states move (False when both rotors are static, whose
+        :meth:`stage` is then not needed), and the states to start from (a static rotor jumps to its static
+        thrust)."""
         Fs_phi, Fs_psi = self.static_thrusts(u_main, u_tail)
+        self.held = Fs_phi, Fs_psi
         tau_tail, tau_main = self.tau_tail, self.tau_main
         if tau_tail <= 0.0:
             a_tail = Fs_phi
         if tau_main <= 0.0:
             a_main = Fs_psi
-        if tau_tail <= 0.0 and tau_main <= 0.0:
-            return None, a_tail, a_main
+        return not (tau_tail <= 0.0 and tau_main <= 0.0), a_tail, a_main
 
-        def stage(f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
-            return (f_phi, f_psi, (Fs_phi - f_phi) / tau_tail if tau_tail > 0.0 else 0.0,
-                    (Fs_psi - f_psi) / tau_main if tau_main > 0.0 else 0.0)
-        return stage, a_tail, a_main
+    def stage(self, f_phi: float, f_psi: float) -> tuple[float, float, float, float]:
+        """(F_phi, F_psi, dF_phi/dt, dF_psi/dt) at the thrusts (N) for the PWMs of the last :meth:`hold`."""
+        Fs_phi, Fs_psi = self.held
+        tau_tail, tau_main = self.tau_tail, self.tau_main
+        return (f_phi, f_psi, (Fs_phi - f_phi) / tau_tail if tau_tail > 0.0 else 0.0,
+                (Fs_psi - f_psi) / tau_main if tau_main > 0.0 else 0.0)
 
     def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:
         """The rotors' thrusts (F_phi, F_psi) in N at the states."""
@@ -67,7 +72,7 @@ class ThrustActuators:
 
     def speeds(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[float, float]:
         """(omega_main, omega_tail) in rpm: the static speeds of the PWMs (this model has no speed state)."""
-        return self.speed_main(saturate(u_main)), self.speed_tail(saturate(u_tail))
+        return self.speed_main.at(saturate(u_main)), self.speed_tail.at(saturate(u_tail))
 
 
 class RotorActuators:
@@ -79,32 +84,38 @@ class RotorActuators:
         self.tail = RotorDynamics(rotors.tail, constants.K_tail, scale_tail)
         self.k_react_main, self.k_react_tail = constants.k_react_main, constants.k_react_tail
         self.l_t, self.l_m = l_t, l_m
+        # What the last hold() held: the saturated PWMs, the reaction torques' thrusts (N), and each rotor's table
+        # segment (RotorDynamics.segment_at) at the last speed.
+        self.u_main = self.u_tail = self.R_phi = self.R_psi = 0.0
+        self.segment_tail = self.segment_main = (math.nan,) * 7
 
     def steady_state(self, u_main: float, u_tail: float) -> tuple[float, float]:
         """The states (omega_tail, omega_main) at rest under the PWMs: their static speeds."""
         return self.tail.static_speed(saturate(u_tail)), self.main.static_speed(saturate(u_main))
 
-    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[Stage, float, float]:
-        """The stage function for one step with these PWMs held, and the states to start it from."""
+    def hold(self, u_main: float, u_tail: float, a_tail: float, a_main: float) -> tuple[bool, float, float]:
+        """Hold these PWMs for one step: the states always move (True), from the states given."""
         u_main, u_tail = saturate(u_main), saturate(u_tail)
-        R_phi, R_psi = reaction_forces(u_main, u_tail, self.l_t, self.l_m, self.k_react_main, self.k_react_tail)
-        tail, main = self.tail, self.main
-        K_tail, K_main = tail.K, main.K
-        segments = [tail.segment_at(a_tail), main.segment_at(a_main)]  # the speeds stay on them nearly always
+        self.u_main, self.u_tail = u_main, u_tail
+        self.R_phi, self.R_psi = reaction_forces(u_main, u_tail, self.l_t, self.l_m, self.k_react_main,
+                                                 self.k_react_tail)
+        # the speeds stay on these segments nearly always
+        self.segment_tail, self.segment_main = self.tail.segment_at(a_tail), self.main.segment_at(a_main)
+        return True, a_tail, a_main
 
-        def stage(w_tail: float, w_main: float) -> tuple[float, float, float, float]:
-            low, high, w0, u0, du_dw, F0, dF_dw = segments[0]
-            if not low <= w_tail < high:
-                low, high, w0, u0, du_dw, F0, dF_dw = segments[0] = tail.segment_at(w_tail)
-            dw = w_tail - w0
-            rate_tail, F_tail = K_tail * (u_tail - (u0 + du_dw * dw)), F0 + dF_dw * dw
-            low, high, w0, u0, du_dw, F0, dF_dw = segments[1]
-            if not low <= w_main < high:
-                low, high, w0, u0, du_dw, F0, dF_dw = segments[1] = main.segment_at(w_main)
-            dw = w_main - w0
-            return (F_tail + R_phi, F0 + dF_dw * dw + R_psi, rate_tail,
-                    K_main * (u_main - (u0 + du_dw * dw)))
-        return stage, a_tail, a_main
+    def stage(self, w_tail: float, w_main: float) -> tuple[float, float, float, float]:
+        """(F_phi, F_psi, dw_tail/dt, dw_main/dt) at the speeds (rpm) for the PWMs of the last :meth:`hold`."""
+        low, high, w0, u0, du_dw, F0, dF_dw = self.segment_tail
+        if not low <= w_tail < high:
+            low, high, w0, u0, du_dw, F0, dF_dw = self.segment_tail = self.tail.segment_at(w_tail)
+        dw = w_tail - w0
+        rate_tail, F_tail = self.tail.K * (self.u_tail - (u0 + du_dw * dw)), F0 + dF_dw * dw
+        low, high, w0, u0, du_dw, F0, dF_dw = self.segment_main
+        if not low <= w_main < high:
+            low, high, w0, u0, du_dw, F0, dF_dw = self.segment_main = self.main.segment_at(w_main)
+        dw = w_main - w0
+        return (F_tail + self.R_phi, F0 + dF_dw * dw + self.R_psi, rate_tail,
+                self.main.K * (self.u_main - (u0 + du_dw * dw)))
 
     def thrusts(self, a_tail: float, a_main: float) -> tuple[float, float]:
         """The rotors' thrusts (F_phi, F_psi) in N at the speeds (reaction torques not included)."""

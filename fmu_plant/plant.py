@@ -18,9 +18,10 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 from .actuators import RotorActuators, ThrustActuators
+from .model.finite import finite
 from .model.parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .model.refusals import StepRefused
 from .model.rotor import ROTOR_MODELS, lag_problems
@@ -31,7 +32,7 @@ RK4_STEPS_PER_LAG = 2.5
 """How long an RK4 substep may be against the fastest rotor lag (RK4 is stable up to 2.78 lags)."""
 ACTUATOR_STATES = {0: ("F_phi", "F_psi"), 1: ("omega_tail", "omega_main")}
 """The names of the two actuator states (tail, main) of each ``rotor_model``."""
-MAX_SUBSTEPS = 100_000
+MAX_SUBSTEPS: Final = 100_000
 """RK4 substeps one :meth:`PlantCore.advance` may take: a step of 100 s at the default 1 ms substep, longer
 than the 60 s experiment, so that the work of one call stays bounded."""
 MIN_SUBSTEP = MIN_TIME_STEP
@@ -40,7 +41,7 @@ MAX_NOISE_STD = math.pi
 """rad: the largest encoder noise standard deviation; noise beyond half a turn carries no angle."""
 MAX_TACHO_NOISE = 10_000.0
 """rpm: the largest tachometer noise; beyond the rotors' top speeds (3600 and 6600 rpm) a reading says nothing."""
-_WHOLE_QUANTA = 2.0**52
+_WHOLE_QUANTA: Final = 2.0**52
 """Quanta beyond which quantisation is the identity for doubles."""
 
 
@@ -179,45 +180,46 @@ class PlantCore:
         """
         n = substep_count(step, self.config.max_substep)
         h = step / n
-        stage, a0, a1 = self.actuators.hold(self.u_main, self.u_tail, self.actuator_tail, self.actuator_main)
-        acc = self.model.accelerations
+        actuators, model = self.actuators, self.model  # typed locals: the compiled calls below are native
+        moving, a0, a1 = actuators.hold(self.u_main, self.u_tail, self.actuator_tail, self.actuator_main)
         zp, zq = self.tau_dist_phi, self.tau_dist_psi
         x0, x1, x2, x3 = self.phi, self.dphi, self.psi, self.dpsi
         hh = 0.5 * h
         h6 = h / 6.0
         i, failure = 0, None
-        # Without a stage function the forces are a0, a1 throughout, and the actuator states do not move.
+        # Without moving actuators the forces are a0, a1 throughout, and the actuator states stay.
         F0, F1 = a0, a1
         r0 = r1 = s0 = s1 = t0 = t1 = q0 = q1 = 0.0
         try:
             for i in range(n):  # noqa: B007 - i tells when a divergence happened
                 # RK4 on [phi, dphi, psi, dpsi] and the actuator states a0 (tail), a1 (main).
-                if stage is not None:
-                    F0, F1, r0, r1 = stage(a0, a1)
-                a1_, b1 = acc(x0, x1, x2, x3, F0, F1, zp, zq)
-                if stage is not None:
-                    F0, F1, s0, s1 = stage(a0 + hh * r0, a1 + hh * r1)
-                a2, b2 = acc(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
+                if moving:
+                    F0, F1, r0, r1 = actuators.stage(a0, a1)
+                a1_, b1 = model.accelerations(x0, x1, x2, x3, F0, F1, zp, zq)
+                if moving:
+                    F0, F1, s0, s1 = actuators.stage(a0 + hh * r0, a1 + hh * r1)
+                a2, b2 = model.accelerations(x0 + hh * x1, x1 + hh * a1_, x2 + hh * x3, x3 + hh * b1, F0, F1, zp, zq)
                 v1b, v3b = x1 + hh * a1_, x3 + hh * b1
-                if stage is not None:
-                    F0, F1, t0, t1 = stage(a0 + hh * s0, a1 + hh * s1)
-                a3, b3 = acc(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
+                if moving:
+                    F0, F1, t0, t1 = actuators.stage(a0 + hh * s0, a1 + hh * s1)
+                a3, b3 = model.accelerations(x0 + hh * v1b, x1 + hh * a2, x2 + hh * v3b, x3 + hh * b2, F0, F1, zp, zq)
                 v1c, v3c = x1 + hh * a2, x3 + hh * b2
-                if stage is not None:
-                    F0, F1, q0, q1 = stage(a0 + h * t0, a1 + h * t1)
-                a4, b4 = acc(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
+                if moving:
+                    F0, F1, q0, q1 = actuators.stage(a0 + h * t0, a1 + h * t1)
+                a4, b4 = model.accelerations(x0 + h * v1c, x1 + h * a3, x2 + h * v3c, x3 + h * b3, F0, F1, zp, zq)
                 v1d, v3d = x1 + h * a3, x3 + h * b3
                 x0 += h6 * (x1 + 2.0 * v1b + 2.0 * v1c + v1d)
                 x2 += h6 * (x3 + 2.0 * v3b + 2.0 * v3c + v3d)
                 x1 += h6 * (a1_ + 2.0 * a2 + 2.0 * a3 + a4)
                 x3 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                if stage is not None:
+                if moving:
                     a0 += h6 * (r0 + 2.0 * s0 + 2.0 * t0 + q0)
                     a1 += h6 * (r1 + 2.0 * s1 + 2.0 * t1 + q1)
         except (ArithmeticError, ValueError, IndexError) as error:  # math.cos(inf), a table lookup at nan, ...
             failure = error
         state = (x0, x1, x2, x3, a0, a1)
-        if failure is not None or not all(map(math.isfinite, state)):
+        if failure is not None or not (finite(x0) and finite(x1) and finite(x2) and finite(x3) and finite(a0)
+                                       and finite(a1)):
             span = (start + i * h, start + (i + 1) * h) if failure is not None else (start, start + step)
             raise StepRefused(self._divergence(state, *span, "RK4 substep" if failure and n > 1 else "step", failure))
         self.phi, self.dphi, self.psi, self.dpsi = x0, x1, x2, x3

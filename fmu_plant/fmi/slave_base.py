@@ -44,6 +44,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from ..model.refusals import StepRefused
+from .exchange import all_finite, store
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ class SharedValues:
         """Copy inputs newer than the slave's into its attributes."""
         header = self.header
         if header[0]:
-            attributes.update(zip(self.input_names, self.inputs[:], strict=True))  # a slice: one C-level copy
+            store(attributes, self.input_names, self.inputs[:])  # a slice: one C-level copy
             header[0] = 0.0
 
     def give_outputs(self, values: tuple[float, ...]) -> None:
@@ -425,11 +426,11 @@ class DeclaredSlave(Fmi2Slave):
                 raise SlaveFailure("doStep called before exitInitializationMode")
             if not (math.isfinite(step_size) and step_size > 0.0):
                 raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
-            if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
+            if self._read_inputs is not None and not all_finite(self._read_inputs(self.__dict__)):
                 self._check_inputs(current_time)
             self.step(current_time, step_size)
             values = self._read_outputs(self.core)
-            if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
+            if not all_finite(values):
                 self._check_outputs(values, current_time + step_size)
             self._published[:] = values
             if self._shared is not None:
@@ -443,7 +444,7 @@ class DeclaredSlave(Fmi2Slave):
         return False
 
     def _check_inputs(self, current_time: float) -> None:
-        """A SlaveFailure naming the first non-finite input (their sum may also overflow: then none is)."""
+        """A SlaveFailure naming the first non-finite input."""
         for name in self.input_names:
             value = self.__dict__[name]
             if not math.isfinite(value):

@@ -89,7 +89,7 @@ def _segment(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> tuple[fl
 
 
 class Interpolant:
-    """``x -> _interpolate(xs, ys, x)``, remembering the segment of the last argument strictly inside one: an
+    """``x -> _interpolate(xs, ys, x)``, remembering the segment of the last argument strictly inside the table: an
     argument that stays on a segment (a rotor's PWM or speed from one sample to the next) needs no search. The
     arithmetic is :func:`_interpolate`'s, so the doubles are the same; the segment is one tuple, replaced whole,
     so threads sharing an interpolant cannot see half of one."""
@@ -101,8 +101,13 @@ class Interpolant:
         self._last = (math.nan, math.nan, 0.0, 0.0, 1.0)
 
     def __call__(self, x: float) -> float:
+        return self.at(x)
+
+    def at(self, x: float) -> float:
+        """The interpolated value at ``x``: what calling the interpolant gives, as a method, which compiled
+        callers call natively (a call of the object itself is a generic Python call)."""
         x0, x1, y0, dy, dx = self._last
-        if not x0 < x < x1:
+        if not x0 <= x < x1:  # a node is on the segment it starts (as the search finds it): a PWM held at 0
             xs = self.xs
             if not xs[0] < x < xs[-1]:
                 return _interpolate(xs, self.ys, x)  # an end, beyond it, or NaN

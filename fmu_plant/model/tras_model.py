@@ -21,6 +21,10 @@ import math
 
 from .parameters import TrasParameters
 
+Row = tuple[float, float, float, float, float, float]
+"""One row of the extended model's Jacobian (:meth:`TrasModel.jacobian_extended`): six floats, whose fixed length
+lets the compiled cores pass it unboxed."""
+
 
 class TrasModel:
     """The lumped constants of one parameter set and the functions of eqs. (8)-(14).
@@ -74,7 +78,7 @@ class TrasModel:
     def jacobian_extended(
         self, phi: float, dphi: float, psi: float, dpsi: float,
         F_phi: float, F_psi: float, z_phi: float, z_psi: float,
-    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    ) -> tuple[Row, Row]:
         """Rows d(ddphi)/dx_e and d(ddpsi)/dx_e of the extended model, x_e = [phi, dphi, psi, dpsi, z_phi, z_psi].
 
         The other rows of df/dx_e are constant: d(phi)'/d(dphi) = d(psi)'/d(dpsi) = 1, and z' = 0 (eq. 29).

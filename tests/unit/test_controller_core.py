@@ -284,7 +284,7 @@ def test_ekf_prediction_is_the_explicit_euler_step_of_the_model() -> None:
     ekf = ExtendedKalmanFilter(MODEL, TS, [0.0] * 6, [1e-6, 1e-6], [1e-6] * 6, x0)
     ekf.predict(0.3, 0.4)
     a_phi, a_psi = MODEL.accelerations(0.1, 0.2, 0.3, -0.1, 0.3, 0.4, 0.01, 0.02)
-    assert ekf.x == [0.1 + TS * 0.2, 0.2 + TS * a_phi, 0.3 - TS * 0.1, -0.1 + TS * a_psi, 0.01, 0.02]
+    assert ekf.x == (0.1 + TS * 0.2, 0.2 + TS * a_phi, 0.3 - TS * 0.1, -0.1 + TS * a_psi, 0.01, 0.02)
     rows = MODEL.jacobian_extended(0.1, 0.2, 0.3, -0.1, 0.3, 0.4, 0.01, 0.02)
     Phi = np.eye(6)
     Phi[0, 1] = Phi[2, 3] = TS
@@ -314,7 +314,7 @@ class _TwinFilters:
         self.worst = max(self.worst, float(np.max(np.abs(P - dense) / scale)),
                          float(np.max(np.abs(np.array(self.structured.x) - self.dense.x))))
 
-    def correct(self, phi_m: float, psi_m: float) -> list[float]:
+    def correct(self, phi_m: float, psi_m: float) -> tuple[float, ...]:
         self.dense.correct(phi_m, psi_m)
         x = self.structured.correct(phi_m, psi_m)
         self._compare()
