@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import math
 import subprocess
 import sys
 from dataclasses import replace
@@ -62,6 +63,12 @@ def test_each_fmu_carries_its_cores_compiled_beside_their_sources(fmu_name: str,
         assert f"{stem}{EXT_SUFFIX}" in files and f"{stem}.py" in files, module
 
 
+def _slave_base_globals(cores, fmu: str) -> dict:
+    """The globals of the slave base that ``fmu``'s slave module imported (privately, so not in sys.modules)."""
+    slave = cores.modules[f"{fmu}:{'fmu_plant' if fmu == 'TrasPlant' else 'fmu_controller'}.slave"]
+    return slave.DeclaredSlave.do_step.__globals__
+
+
 def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_cores) -> None:
     """Structural: what the FMU imports is the compiled code, not the source beside it."""
     assert compiled_cores.note is None
@@ -73,6 +80,11 @@ def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_
     assert {name for recipe in (PLANT, CONTROLLER) for name in core_modules(recipe.packages)} == set(CORE_MODULES)
     model = compiled_cores.modules["TrasController:fmu_plant.model.tras_model"].TrasModel
     assert not inspect.isfunction(model.accelerations)  # a compiled method, not Python byte code
+    for fmu in ("TrasPlant", "TrasController"):  # the slave base (Python) runs its per-value loops compiled
+        exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
+        assert isinstance(exchange.__loader__, ExtensionFileLoader)
+        assert _slave_base_globals(compiled_cores, fmu)["store"] is exchange.store
+        assert not inspect.isfunction(exchange.store) and not inspect.isfunction(exchange.all_finite)
     assert inspect.isfunction(installed_cores().modules["fmu_plant.plant"].PlantCore.advance)
     assert "fmu_plant.plant" not in sys.modules or sys.modules["fmu_plant.plant"].__file__.endswith(".py")
 
@@ -151,6 +163,32 @@ def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: st
     reason = {"foreign ABI": "compiled for .cpython-9", "hidden": "did not load compiled",
               "broken": "failed to load"}[how]
     assert all(reason in line for line in notes), notes
+
+
+def test_the_compiled_loops_and_finiteness_test_answer_as_the_python_ones(compiled_cores) -> None:
+    special = [0.0, -0.0, 5e-324, sys.float_info.max, math.inf, -math.inf, math.nan, 1, True]
+    for fmu in ("TrasPlant", "TrasController"):
+        finite = compiled_cores.modules[f"{fmu}:fmu_plant.model.finite"].finite
+        exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
+        assert [finite(x) for x in special] == [math.isfinite(x) for x in special]
+        assert exchange.all_finite((1e308, 1e308, 2, -0.0)) and not exchange.all_finite((1.0, math.nan))
+        attributes = {"a": 0.0, "b": "kept"}
+        exchange.store(attributes, ("a", "c"), [1.5, 2.5])
+        assert attributes == {"a": 1.5, "b": "kept", "c": 2.5}
+
+
+@pytest.mark.slow
+def test_without_loadable_compiled_cores_the_slave_base_runs_its_loops_from_source(plant_fmu: Path,
+                                                                                  controller_fmu: Path,
+                                                                                  tmp_path: Path) -> None:
+    for fmu in (plant_fmu, controller_fmu):
+        _variant(fmu, tmp_path / "fmus", "hidden")
+    cores = fmu_cores(tmp_path / "fmus", tmp_path / "cores")
+    assert cores.note and NOTE in cores.note
+    for fmu in ("TrasPlant", "TrasController"):
+        exchange = cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
+        assert exchange.__file__.endswith(".py") and inspect.isfunction(exchange.store)
+        assert _slave_base_globals(cores, fmu)["store"] is exchange.store
 
 
 ISOLATION = """

@@ -19,7 +19,8 @@ def _arguments(xs: tuple[float, ...], seed: int) -> list[float]:
     span = xs[-1] - xs[0]
     walk = xs[0] - 0.1 * span + np.cumsum(rng.normal(0.0, 0.002 * span, 4000)) + np.linspace(0.0, 1.2 * span, 4000)
     jumps = rng.uniform(xs[0] - 0.2 * span, xs[-1] + 0.2 * span, 500)
-    special = [*xs, *xs[::-1], -0.0, 0.0, math.inf, -math.inf, math.nan, xs[0], xs[-1]]
+    special = [*xs, *xs[::-1], *(x for x in xs for _ in range(3)), -0.0, 0.0, math.inf, -math.inf, math.nan,
+               xs[0], xs[-1]]  # each node also thrice in a row: a PWM held at a node, 0 before activation
     return [float(x) for x in (*walk, *special, *jumps, *special)]
 
 
