@@ -35,6 +35,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import struct
 import sys
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
@@ -44,7 +45,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from ..model.refusals import StepRefused
-from .exchange import all_finite, store
+from .exchange import store
 
 
 @dataclass(frozen=True)
@@ -204,16 +205,20 @@ class SharedValues:
 
     In StepComplete the front writes the inputs a host sets into their slots and flags them newer; :meth:`take_inputs`
     gives them to the slave at the start of doStep. :meth:`give_outputs` writes the outputs at the end of a doStep
-    that succeeded; the front answers the host's getReal from them until the slave may change.
+    that succeeded; the front answers the host's getReal from them until the slave may change. The inputs and
+    outputs are read and written as one block each, with :mod:`struct` over the buffer's bytes (native doubles).
     """
 
-    __slots__ = ("header", "inputs", "outputs", "input_names", "output_order")
+    __slots__ = ("header", "memory", "read_inputs", "write_outputs", "outputs_offset", "input_names",
+                 "output_order")
 
     def __init__(self, address: int, input_names: tuple[str, ...], output_order: tuple[int, ...]) -> None:
         n_in, n_out = len(input_names), len(output_order)
         self.header = (ctypes.c_double * 2).from_address(address)
-        self.inputs = (ctypes.c_double * n_in).from_address(address + 16)
-        self.outputs = (ctypes.c_double * n_out).from_address(address + 16 + 8 * n_in)
+        self.memory = memoryview((ctypes.c_char * (16 + 8 * (n_in + n_out))).from_address(address)).cast("B")
+        self.read_inputs = struct.Struct(f"={n_in}d").unpack_from
+        self.write_outputs = struct.Struct(f"={n_out}d").pack_into
+        self.outputs_offset = 16 + 8 * n_in
         self.input_names = input_names
         self.output_order = None if output_order == tuple(range(n_out)) else _tuple_getter(itemgetter, output_order)
         self.header[1] = SHARE_ACK
@@ -222,12 +227,13 @@ class SharedValues:
         """Copy inputs newer than the slave's into its attributes."""
         header = self.header
         if header[0]:
-            store(attributes, self.input_names, self.inputs[:])  # a slice: one C-level copy
+            store(attributes, self.input_names, self.read_inputs(self.memory, 16))
             header[0] = 0.0
 
     def give_outputs(self, values: tuple[float, ...]) -> None:
         """Write the published ``values`` (in ``OUTPUTS`` order) into the output slots, flagged written."""
-        self.outputs[:] = values if self.output_order is None else self.output_order(values)
+        self.write_outputs(self.memory, self.outputs_offset,
+                           *(values if self.output_order is None else self.output_order(values)))
         self.header[1] = 1.0
 
 
@@ -426,11 +432,11 @@ class DeclaredSlave(Fmi2Slave):
                 raise SlaveFailure("doStep called before exitInitializationMode")
             if not (math.isfinite(step_size) and step_size > 0.0):
                 raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
-            if self._read_inputs is not None and not all_finite(self._read_inputs(self.__dict__)):
+            if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
                 self._check_inputs(current_time)
             self.step(current_time, step_size)
             values = self._read_outputs(self.core)
-            if not all_finite(values):
+            if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
                 self._check_outputs(values, current_time + step_size)
             self._published[:] = values
             if self._shared is not None:
@@ -444,7 +450,7 @@ class DeclaredSlave(Fmi2Slave):
         return False
 
     def _check_inputs(self, current_time: float) -> None:
-        """A SlaveFailure naming the first non-finite input."""
+        """A SlaveFailure naming the first non-finite input (their sum may also overflow: then none is)."""
         for name in self.input_names:
             value = self.__dict__[name]
             if not math.isfinite(value):

@@ -84,7 +84,7 @@ def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
         assert isinstance(exchange.__loader__, ExtensionFileLoader)
         assert _slave_base_globals(compiled_cores, fmu)["store"] is exchange.store
-        assert not inspect.isfunction(exchange.store) and not inspect.isfunction(exchange.all_finite)
+        assert not inspect.isfunction(exchange.store)
     assert inspect.isfunction(installed_cores().modules["fmu_plant.plant"].PlantCore.advance)
     assert "fmu_plant.plant" not in sys.modules or sys.modules["fmu_plant.plant"].__file__.endswith(".py")
 
@@ -167,13 +167,12 @@ def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: st
 
 def test_the_compiled_loops_and_finiteness_test_answer_as_the_python_ones(compiled_cores) -> None:
     special = [0.0, -0.0, 5e-324, sys.float_info.max, math.inf, -math.inf, math.nan, 1, True]
+    finite = compiled_cores.modules["TrasPlant:fmu_plant.finite"].finite
+    assert [finite(x) for x in special] == [math.isfinite(x) for x in special]
     for fmu in ("TrasPlant", "TrasController"):
-        finite = compiled_cores.modules[f"{fmu}:fmu_plant.model.finite"].finite
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
-        assert [finite(x) for x in special] == [math.isfinite(x) for x in special]
-        assert exchange.all_finite((1e308, 1e308, 2, -0.0)) and not exchange.all_finite((1.0, math.nan))
         attributes = {"a": 0.0, "b": "kept"}
-        exchange.store(attributes, ("a", "c"), [1.5, 2.5])
+        exchange.store(attributes, ("a", "c"), (1.5, 2.5))
         assert attributes == {"a": 1.5, "b": "kept", "c": 2.5}
 
 

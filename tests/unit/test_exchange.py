@@ -1,5 +1,5 @@
-"""The slave base's per-value loops and the cores' finiteness test, which compiled code runs natively: the same
-answers as the Python they replace."""
+"""The slave base's loop over the inputs and the cores' finiteness test, which compiled code runs natively: the
+same answers as the Python they replace."""
 
 from __future__ import annotations
 
@@ -8,10 +8,9 @@ import struct
 import sys
 
 import numpy as np
-import pytest
 
-from fmu_plant.fmi.exchange import all_finite, store
-from fmu_plant.model.finite import finite
+from fmu_plant.finite import finite
+from fmu_plant.fmi.exchange import store
 
 SPECIAL = [0.0, -0.0, 1.0, -1.0, sys.float_info.max, -sys.float_info.max, sys.float_info.min, 5e-324, -5e-324,
            math.inf, -math.inf, math.nan, -math.nan, float.fromhex("0x1.fffffffffffffp+1023")]
@@ -25,17 +24,7 @@ def test_finite_is_math_isfinite_for_every_kind_of_double() -> None:
     assert [finite(x) for x in doubles] == [math.isfinite(x) for x in doubles]
 
 
-@pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
-@pytest.mark.parametrize("position", [0, 3, 9])
-def test_all_finite_finds_one_non_finite_value_anywhere(bad: float, position: int) -> None:
-    values = [1e308, -1e308, 0.5, 1e308, -0.0, 5e-324, 2.0, 3.0, 1e308, 4.0]
-    assert all_finite(tuple(values))  # their sum overflows: each one is still finite
-    values[position] = bad
-    assert not all_finite(tuple(values))
-    assert all_finite(())
-
-
 def test_store_sets_each_name_to_its_value_and_leaves_the_rest() -> None:
     attributes: dict[str, object] = {"u_main": 0.0, "other": "kept", "u_tail": 1.0}
-    store(attributes, ("u_main", "u_tail", "tau"), [0.25, -0.5, 1e-3])
+    store(attributes, ("u_main", "u_tail", "tau"), (0.25, -0.5, 1e-3))
     assert attributes == {"u_main": 0.25, "other": "kept", "u_tail": -0.5, "tau": 1e-3}
