@@ -23,9 +23,9 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
   restores everything a later step depends on, and checks no input (the step that uses them does).
 
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
-references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
+references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one tuple,
 ``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
-core and one slice copy, and reading every output is one list copy. Under the FMU's C front, a step's inputs
+core, kept as it is, and reading every output is one list copy. Under the FMU's C front, a step's inputs
 and outputs pass through a buffer the front shares (:class:`SharedValues`), so that a co-simulation step makes one
 Python call, doStep, instead of three.
 """
@@ -145,7 +145,7 @@ class _Accessors:
         if all(name in index for name in names):
             positions = tuple(index[name] for name in names)
             if positions == tuple(range(len(index))):
-                return lambda slave: slave._published[:]  # every output, in order: what the master reads
+                return lambda slave: list(slave._published)  # every output, in order: what the master reads
             pick = _tuple_getter(itemgetter, positions)
             return lambda slave: list(pick(slave._published))
         if not any(name in index for name in names):
@@ -238,12 +238,14 @@ class SharedValues:
 
 
 def _output_property(index: int, name: str) -> property:
-    """An output attribute kept in the slave's ``_published`` list, so that publishing is one slice copy."""
+    """An output attribute kept in the slave's ``_published`` tuple, so that publishing keeps one tuple; setting
+    one (a restored state does) replaces the tuple."""
     def get(slave: DeclaredSlave) -> float:
         return slave._published[index]
 
     def set_(slave: DeclaredSlave, value: float) -> None:
-        slave._published[index] = value
+        published = slave._published
+        slave._published = published[:index] + (value,) + published[index + 1:]
 
     return property(get, set_, doc=f"Output {name}, as published at the end of the last step.")
 
@@ -270,7 +272,7 @@ class DeclaredSlave(Fmi2Slave):
                 setattr(cls, name, _output_property(index, name))
 
     def __init__(self, **kwargs: Any) -> None:
-        self._published = [0.0] * len(self.OUTPUTS)
+        self._published: tuple[float, ...] = (0.0,) * len(self.OUTPUTS)
         super().__init__(**kwargs)
         if self.CORES_NOTE:
             self.log(self.CORES_NOTE, Fmi2Status.warning)
@@ -336,7 +338,7 @@ class DeclaredSlave(Fmi2Slave):
 
     def publish(self) -> None:
         """Copy the core's outputs to the output attributes."""
-        self._published[:] = self._read_outputs(self.core)
+        self._published = self._read_outputs(self.core)
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
@@ -438,7 +440,7 @@ class DeclaredSlave(Fmi2Slave):
             values = self._read_outputs(self.core)
             if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
                 self._check_outputs(values, current_time + step_size)
-            self._published[:] = values
+            self._published = values
             if self._shared is not None:
                 self._shared.give_outputs(values)
             return True
@@ -489,7 +491,7 @@ class DeclaredSlave(Fmi2Slave):
         """Restore a state of :meth:`_get_fmu_state`, whole or not at all: a state of another shape is logged as
         an error naming the problem (the front then returns fmi2Error) and leaves the slave as it was. Inputs
         are not checked here: the step that uses them does that, as it would have in the saved instance."""
-        kept, published = dict(self.__dict__), self._published[:]
+        kept = dict(self.__dict__)
         try:
             self.state_problem(state)
             for name, value in (state["variables"] | state["attributes"]).items():
@@ -505,7 +507,6 @@ class DeclaredSlave(Fmi2Slave):
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             self.__dict__.clear()
             self.__dict__.update(kept)
-            self._published[:] = published
             reason = error if isinstance(error, StateRefused) else self.refusal(f"{type(error).__name__}: {error}")
             self.log(f"{reason}; nothing was restored", Fmi2Status.error)
 
