@@ -23,9 +23,9 @@ input, and its ``exitInitializationMode`` cannot return fmi2Error. So nothing he
   restores everything a later step depends on, and checks no input (the step that uses them does).
 
 Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write each list of value
-references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one list,
+references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one tuple,
 ``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
-core and one slice copy, and reading every output is one list copy. Under the FMU's C front, a step's inputs
+core, kept as it is, and reading every output is one list copy. Under the FMU's C front, a step's inputs
 and outputs pass through a buffer the front shares (:class:`SharedValues`), so that a co-simulation step makes one
 Python call, doStep, instead of three.
 """
@@ -35,6 +35,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import struct
 import sys
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
@@ -44,6 +45,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from ..model.refusals import StepRefused
+from .exchange import store
 
 
 @dataclass(frozen=True)
@@ -143,7 +145,7 @@ class _Accessors:
         if all(name in index for name in names):
             positions = tuple(index[name] for name in names)
             if positions == tuple(range(len(index))):
-                return lambda slave: slave._published[:]  # every output, in order: what the master reads
+                return lambda slave: list(slave._published)  # every output, in order: what the master reads
             pick = _tuple_getter(itemgetter, positions)
             return lambda slave: list(pick(slave._published))
         if not any(name in index for name in names):
@@ -203,16 +205,20 @@ class SharedValues:
 
     In StepComplete the front writes the inputs a host sets into their slots and flags them newer; :meth:`take_inputs`
     gives them to the slave at the start of doStep. :meth:`give_outputs` writes the outputs at the end of a doStep
-    that succeeded; the front answers the host's getReal from them until the slave may change.
+    that succeeded; the front answers the host's getReal from them until the slave may change. The inputs and
+    outputs are read and written as one block each, with :mod:`struct` over the buffer's bytes (native doubles).
     """
 
-    __slots__ = ("header", "inputs", "outputs", "input_names", "output_order")
+    __slots__ = ("header", "memory", "read_inputs", "write_outputs", "outputs_offset", "input_names",
+                 "output_order")
 
     def __init__(self, address: int, input_names: tuple[str, ...], output_order: tuple[int, ...]) -> None:
         n_in, n_out = len(input_names), len(output_order)
         self.header = (ctypes.c_double * 2).from_address(address)
-        self.inputs = (ctypes.c_double * n_in).from_address(address + 16)
-        self.outputs = (ctypes.c_double * n_out).from_address(address + 16 + 8 * n_in)
+        self.memory = memoryview((ctypes.c_char * (16 + 8 * (n_in + n_out))).from_address(address)).cast("B")
+        self.read_inputs = struct.Struct(f"={n_in}d").unpack_from
+        self.write_outputs = struct.Struct(f"={n_out}d").pack_into
+        self.outputs_offset = 16 + 8 * n_in
         self.input_names = input_names
         self.output_order = None if output_order == tuple(range(n_out)) else _tuple_getter(itemgetter, output_order)
         self.header[1] = SHARE_ACK
@@ -221,22 +227,25 @@ class SharedValues:
         """Copy inputs newer than the slave's into its attributes."""
         header = self.header
         if header[0]:
-            attributes.update(zip(self.input_names, self.inputs[:], strict=True))  # a slice: one C-level copy
+            store(attributes, self.input_names, self.read_inputs(self.memory, 16))
             header[0] = 0.0
 
     def give_outputs(self, values: tuple[float, ...]) -> None:
         """Write the published ``values`` (in ``OUTPUTS`` order) into the output slots, flagged written."""
-        self.outputs[:] = values if self.output_order is None else self.output_order(values)
+        self.write_outputs(self.memory, self.outputs_offset,
+                           *(values if self.output_order is None else self.output_order(values)))
         self.header[1] = 1.0
 
 
 def _output_property(index: int, name: str) -> property:
-    """An output attribute kept in the slave's ``_published`` list, so that publishing is one slice copy."""
+    """An output attribute kept in the slave's ``_published`` tuple, so that publishing keeps one tuple; setting
+    one (a restored state does) replaces the tuple."""
     def get(slave: DeclaredSlave) -> float:
         return slave._published[index]
 
     def set_(slave: DeclaredSlave, value: float) -> None:
-        slave._published[index] = value
+        published = slave._published
+        slave._published = published[:index] + (value,) + published[index + 1:]
 
     return property(get, set_, doc=f"Output {name}, as published at the end of the last step.")
 
@@ -263,7 +272,7 @@ class DeclaredSlave(Fmi2Slave):
                 setattr(cls, name, _output_property(index, name))
 
     def __init__(self, **kwargs: Any) -> None:
-        self._published = [0.0] * len(self.OUTPUTS)
+        self._published: tuple[float, ...] = (0.0,) * len(self.OUTPUTS)
         super().__init__(**kwargs)
         if self.CORES_NOTE:
             self.log(self.CORES_NOTE, Fmi2Status.warning)
@@ -329,7 +338,7 @@ class DeclaredSlave(Fmi2Slave):
 
     def publish(self) -> None:
         """Copy the core's outputs to the output attributes."""
-        self._published[:] = self._read_outputs(self.core)
+        self._published = self._read_outputs(self.core)
 
     # --- FMI entry points -----------------------------------------------------------------------------
     def enter_initialization_mode(self) -> None:
@@ -431,7 +440,7 @@ class DeclaredSlave(Fmi2Slave):
             values = self._read_outputs(self.core)
             if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
                 self._check_outputs(values, current_time + step_size)
-            self._published[:] = values
+            self._published = values
             if self._shared is not None:
                 self._shared.give_outputs(values)
             return True
@@ -482,7 +491,7 @@ class DeclaredSlave(Fmi2Slave):
         """Restore a state of :meth:`_get_fmu_state`, whole or not at all: a state of another shape is logged as
         an error naming the problem (the front then returns fmi2Error) and leaves the slave as it was. Inputs
         are not checked here: the step that uses them does that, as it would have in the saved instance."""
-        kept, published = dict(self.__dict__), self._published[:]
+        kept = dict(self.__dict__)
         try:
             self.state_problem(state)
             for name, value in (state["variables"] | state["attributes"]).items():
@@ -498,7 +507,6 @@ class DeclaredSlave(Fmi2Slave):
         except Exception as error:  # noqa: BLE001 - reported through FMI, never raised into pythonfmu
             self.__dict__.clear()
             self.__dict__.update(kept)
-            self._published[:] = published
             reason = error if isinstance(error, StateRefused) else self.refusal(f"{type(error).__name__}: {error}")
             self.log(f"{reason}; nothing was restored", Fmi2Status.error)
 
