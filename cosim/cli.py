@@ -101,14 +101,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.sweep:
         from .bench.sweep import run_sweep_benchmark
 
-        return run_sweep_benchmark(args.repeat)
+        return run_sweep_benchmark(args.repeat, args.fmu_dir)
     if args.tools:
         from .bench.closed_loop import run_tools_benchmark
+        from .build.ssp import SSP_NAME
 
-        return run_tools_benchmark()
+        return run_tools_benchmark(None if args.fmu_dir is None else args.fmu_dir / SSP_NAME)
     from .bench.closed_loop import run_benchmark
 
-    return run_benchmark(args.repeat, progress=not args.quiet)
+    return run_benchmark(args.repeat, progress=not args.quiet, fmu_dir=args.fmu_dir)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -275,7 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")
     p.add_argument("--identify", action="store_true",
                    help="the default fit of a 60 s experiment instead: its time and recovery errors")
-    p.add_argument("--fmu-dir", type=Path, default=None, help=FMU_DIR_HELP + "; with --identify")
+    p.add_argument("--fmu-dir", type=Path, default=None,
+                   help=FMU_DIR_HELP + "; with --tools, the folder of the SSP")
     p.add_argument("--rotor-model", type=int, choices=(0, 1), default=0,
                    help="with --identify: the plant's rotor model; 1 fits K_main and K_tail too (default 0)")
     p.add_argument("--seed", type=int, default=1, help="with --identify: the experiment's seed (default 1)")

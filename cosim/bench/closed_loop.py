@@ -82,11 +82,11 @@ def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario,
     return best
 
 
-def run_benchmark(repeat: int = 3, progress: bool = True) -> int:
+def run_benchmark(repeat: int = 3, progress: bool = True, fmu_dir: Path | None = None) -> int:
     """Print compiled / interpreted, then microseconds per step of each loop, the floor and the models' own cost;
-    ``repeat`` interleaved rounds of each loop, the best kept."""
+    ``repeat`` interleaved rounds of each loop, the best kept; the FMUs of ``fmu_dir`` (default: the artifacts')."""
     scenario, rig = load_scenario("paper"), load_scenario("paper-rig")
-    fmu_dir = artifacts_dir()
+    fmu_dir = artifacts_dir() if fmu_dir is None else Path(fmu_dir)
     repeat = max(1, repeat)
     simulated = scenario.stop_time - scenario.start_time
     _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV) with "

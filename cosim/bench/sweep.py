@@ -16,6 +16,7 @@ from __future__ import annotations
 import resource
 import statistics
 import time
+from pathlib import Path
 
 from ..run.master import Cosimulation
 from ..sweep.campaign import load_campaign, with_runs
@@ -91,10 +92,10 @@ def time_pool(tasks: list[RunTask], fmus: FmuSet, workers: int) -> tuple[float, 
         engine.close()
 
 
-def run_sweep_benchmark(repeat: int = 3) -> int:
+def run_sweep_benchmark(repeat: int = 3, fmu_dir: Path | None = None) -> int:
     """Print reuse against re-instantiation, runs per minute at 1 and 2 workers, and the efficiency, over
-    ``repeat`` rounds."""
-    fmus = load_fmus()
+    ``repeat`` rounds, with the FMUs of ``fmu_dir`` (default: the artifacts')."""
+    fmus = load_fmus(fmu_dir)
     campaign = with_runs(load_campaign(CAMPAIGN), RUNS, STOP_TIME)
     tasks = build_tasks(campaign, fmus)
     rounds = max(1, repeat)

@@ -58,3 +58,16 @@ def test_the_sweep_benchmarks_timers_time_runs_that_succeed(fmus: Path) -> None:
     for reuse in (True, False):
         seconds, memory = time_in_process(tasks, fmu_set, reuse=reuse)
         assert 0.0 < seconds < math.inf and math.isfinite(memory)
+
+
+@pytest.mark.parametrize("mode, missing", [([], "TrasPlant.fmu"), (["--sweep"], "TrasController.fmu"),
+                                           (["--tools"], "TrasClosedLoop.ssp")])
+def test_every_bench_mode_takes_its_fmus_from_fmu_dir(mode: list[str], missing: str, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    """``--fmu-dir`` is where each benchmark reads its FMUs (or the SSP), never the artifacts behind the user's
+    back: an empty folder is a one-line error naming the file it lacks."""
+    from cosim.cli import main
+
+    assert main(["bench", *mode, "--fmu-dir", str(tmp_path), "--repeat", "1"]) == 1
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("tras-cosim: error:") and str(tmp_path / missing) in error and "\n" not in error
