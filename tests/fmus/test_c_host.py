@@ -187,6 +187,11 @@ def test_a_bare_python_is_enough(host: Path, unpacked: dict[str, Path], tmp_path
         assert (done.returncode, done.stdout, done.stderr) == (0, "steps 10\n", ""), model
 
 
+def resource_files(folder: Path) -> dict[str, bytes]:
+    """The files at the top of an unpacked FMU's ``resources/``, by archive name."""
+    return {f"resources/{p.name}": p.read_bytes() for p in (folder / "resources").iterdir() if p.is_file()}
+
+
 def no_python_found(host: Path, folder: Path, environment: dict[str, str]) -> str:
     """Instantiate where no interpreter fits: the front's one line, which it writes to stderr itself (for hosts
     that show no FMI log) and to the FMI logger (the host prints that as ``[INSTANCE status 3] MESSAGE``)."""
@@ -210,11 +215,15 @@ def test_without_a_suitable_python_instantiation_fails_with_one_line(host: Path,
 
 def test_without_python_on_path_every_candidate_is_named(host: Path, unpacked: dict[str, Path],
                                                          tmp_path: Path) -> None:
-    """The FMU records the version it needs, not a path: with no Python on PATH nothing is found."""
+    """The FMU records the versions it needs and prefers, not a path: with no Python on PATH nothing is found.
+    Built with compiled cores on another Python than 3.11, it tries that one's python3.Y first."""
     empty = tmp_path / "empty"
     empty.mkdir()
-    line = no_python_found(host, unpacked["TrasController"], bare_environment(PATH=str(empty)))
-    assert "none fits: python3.11 on PATH: not found; python3 on PATH: not found." in line
+    folder = unpacked["TrasController"]
+    line = no_python_found(host, folder, bare_environment(PATH=str(empty)))
+    preferred = compiled_python(resource_files(folder))
+    first = f"python{preferred} on PATH: not found; " if preferred not in (None, "3.11") else ""
+    assert f"none fits: {first}python3.11 on PATH: not found; python3 on PATH: not found." in line
 
 
 OLD_HOST = """
@@ -258,8 +267,7 @@ def test_a_host_without_python_tries_the_compiled_cores_version_first(host: Path
     (3.11) and python3 follow. Shown with a front built for a version no machine has."""
     folder = tmp_path / "TrasController"
     shutil.copytree(unpacked["TrasController"], folder)
-    files = {f"resources/{name.name}": name.read_bytes() for name in (folder / "resources").iterdir() if name.is_file()}
-    assert compiled_python(files) == f"3.{sys.version_info.minor}"  # the building interpreter's, as built here
+    assert compiled_python(resource_files(folder)) == f"3.{sys.version_info.minor}"  # the building interpreter's
     (folder / "binaries" / "linux64" / "TrasController.so").write_bytes(
         compile_front((folder / "modelDescription.xml").read_bytes(), "3.99"))
     empty = tmp_path / "empty"
