@@ -28,7 +28,7 @@ from .defaults import (
 )
 from .excitation import MIN_DURATION, SAFE
 from .experiment import MAX_PERIOD, MIN_PERIOD, read_experiment, write_csv_atomically, write_experiment
-from .fit import identify
+from .fit import NOISE_PARAMETERS, identify
 from .plant_run import plant_fmu_path
 from .report import IDENTIFIED, write_outputs
 from .statistics import MISFIT_ADVICE
@@ -68,7 +68,7 @@ def experiment_ident(out: Path, start_values: str | None = None, duration: float
     if seed < 0:
         raise ConfigError(f"--seed must not be negative, got {seed}")
     values = plant_start_values(start_values, fmu)
-    if values.get("noise_std_phi", 0.0) or values.get("noise_std_psi", 0.0):
+    if any(values.get(name, 0.0) for name in NOISE_PARAMETERS):
         values.setdefault("noise_seed", seed)
     experiment, scale = record(fmu, duration, period, seed, values)
     out = Path(out)

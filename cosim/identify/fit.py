@@ -38,7 +38,9 @@ FIT_SUBSTEP = 0.005
 """s: the plant's RK4 substep during the fit (``max_substep``), unless the start values set one. Against the 1 ms
 default, over the 60 s experiment, it changes the angles by less than 1e-10 rad with rotor_model = 0 and 1.1e-6 rad
 with 1 (a thousandth of the encoder noise), and halves to thirds the time of a simulation (measured)."""
-IDEAL_SENSORS = {"encoder_counts": 0, "noise_std_phi": 0.0, "noise_std_psi": 0.0, "tacho_noise": 0.0}
+NOISE_PARAMETERS = ("noise_std_phi", "noise_std_psi", "tacho_noise")
+"""The plant's sensor noise: the encoders' (rad) and the tachometers' (rpm), drawn from ``noise_seed``."""
+IDEAL_SENSORS = {"encoder_counts": 0, **dict.fromkeys(NOISE_PARAMETERS, 0.0)}
 """The fit's model has ideal encoders and tachometers, whatever the start values say: the recording has the noise."""
 REST_WINDOW = 1.0
 """s: the initial angles are the mean of the samples before the PWM first changes, at most this long."""

@@ -143,6 +143,22 @@ def test_experiment_ident_writes_the_profile_and_the_plant_response(tmp_path: Pa
     assert SAFE["psi"].low <= experiment.columns["psi_m"].min() and experiment.columns["psi_m"].max() < 0.5
 
 
+def test_experiment_ident_seeds_tachometer_noise_alone_with_its_seed(tmp_path: Path, plant_fmu: Path,
+                                                                     capsys: pytest.CaptureFixture) -> None:
+    """Start values with noisy tachometers, ideal encoders and no noise_seed: --seed is the noise's seed, as for
+    noisy encoders (the same recording as with noise_seed given as that seed)."""
+    speeds = []
+    for extra in ("", "noise_seed = 5\n"):
+        start_values = tmp_path / f"noisy{len(speeds)}.toml"
+        start_values.write_text("[start_values.plant]\nrotor_model = 1\ntacho_noise = 20.0\n" + extra)
+        out = tmp_path / f"exp{len(speeds)}"
+        assert main(["experiment", "ident", "--out", str(out), "--duration", "16", "--sample-period", "0.01",
+                     "--seed", "5", "--start-values", str(start_values), "--fmu-dir", str(plant_fmu.parent)]) == 0
+        speeds.append(read_experiment(out / "experiment.csv").columns["omega_tail"])
+    capsys.readouterr()
+    assert np.array_equal(speeds[0], speeds[1])
+
+
 def test_a_fit_that_does_not_converge_says_so_and_writes_its_best_estimate_marked(
         tmp_path: Path, plant_fmu: Path, capsys: pytest.CaptureFixture) -> None:
     experiment_dir, fit_dir = tmp_path / "exp", tmp_path / "fit"
