@@ -24,6 +24,7 @@ from .defaults import (
     DEFAULT_PARAMETERS,
     FIT_SPACING,
     MAX_EVALUATIONS,
+    MISFIT_ADVICE,
     NOT_CONVERGED,
 )
 from .excitation import MIN_DURATION, SAFE
@@ -31,7 +32,6 @@ from .experiment import MAX_PERIOD, MIN_PERIOD, read_experiment, write_csv_atomi
 from .fit import NOISE_PARAMETERS, identify
 from .plant_run import plant_fmu_path
 from .report import IDENTIFIED, write_outputs
-from .statistics import MISFIT_ADVICE
 from .synthetic import record
 
 PLANT = "plant"

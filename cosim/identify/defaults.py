@@ -14,6 +14,9 @@ MAX_EVALUATIONS = 50
 """The solver's evaluations at most (its Jacobians not counted): the target fits need 6 to 8."""
 NOT_CONVERGED = "NOT CONVERGED"
 """The mark of a fit that did not converge, in ``identified.toml``, ``report.md`` and the figures."""
+MISFIT_ADVICE = ("the estimates and their intervals assume a model that fits: give the parameters not fitted the "
+                 "rig's values (--start-values: masses, inertias, thrust scales, rotor_model), or fit more of them")
+"""What to do about a misfit, in the report and on the command line."""
 DEFAULT_EXPERIMENT_DIR = Path("results") / "experiment-ident"
 """Where ``experiment ident`` writes, by default."""
 DEFAULT_IDENTIFY_DIR = Path("results") / "identify"

@@ -17,9 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..system.scenario_writer import toml_key, toml_value  # noqa: E402
-from .defaults import NOT_CONVERGED  # noqa: E402
+from .defaults import MISFIT_ADVICE, NOT_CONVERGED  # noqa: E402
 from .files import write_atomically  # noqa: E402
-from .statistics import CORRELATION_LIMIT, MISFIT_ADVICE, FitResult  # noqa: E402
+from .statistics import CORRELATION_LIMIT, FitResult  # noqa: E402
 
 IDENTIFIED = "identified.toml"
 REPORT = "report.md"

@@ -13,9 +13,6 @@ CORRELATION_LIMIT = 0.95
 MISFIT_RATIO = 5.0
 """A signal whose RMS at the estimate is more than this many times the recording's noise level is not fitted by
 the model (a parameter left out of the fit, or given a wrong start value)."""
-MISFIT_ADVICE = ("the estimates and their intervals assume a model that fits: give the parameters not fitted the "
-                 "rig's values (--start-values: masses, inertias, thrust scales, rotor_model), or fit more of them")
-"""What to do about a misfit, in the report and on the command line."""
 
 
 @dataclass(frozen=True)
