@@ -28,8 +28,8 @@ import fmpy
 from .front import find_python
 
 FRONT_DIR = Path(__file__).resolve().parent / "front"
-SOURCES = ("fmi_front.c", "python_runtime.c")
-HEADERS = ("python_runtime.h",)
+SOURCES = ("fmi_front.c", "python_calls.c", "python_runtime.c")
+HEADERS = ("python_calls.h", "python_runtime.h")
 INNER_LIBRARY = "pythonfmu-export.so"
 """pythonfmu's binary, beside the front (the name ``fmi_front.c`` loads)."""
 PROBE = "find_python.py"

@@ -26,8 +26,10 @@ Speed: ``get_real`` and ``set_real`` run on every step, so how to read or write 
 references a host uses is worked out once and kept (:class:`_Accessors`). The outputs live in one tuple,
 ``_published`` (each output attribute is a property over it), so ``publish`` is one C-level read of the
 core, kept as it is, and reading every output is one list copy. Under the FMU's C front, a step's inputs
-and outputs pass through a buffer the front shares (:class:`SharedValues`), so that a co-simulation step makes one
-Python call, doStep, instead of three.
+and outputs pass through a buffer the front shares (:meth:`DeclaredSlave._take_shared_values`,
+:class:`~fmu_plant.fmi.exchange.StepExchange`), so that a co-simulation step makes one Python call, doStep,
+instead of three; and the front calls ``do_step`` itself, without pythonfmu's wrapper, where the slave offers it
+(:data:`DIRECT_STEP_ENV`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
-import struct
+import os
 import sys
 from dataclasses import dataclass
 from operator import attrgetter, itemgetter
@@ -45,7 +47,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from ..model.refusals import StepRefused
-from .exchange import store
+from .exchange import HEADER, OUTPUTS_WRITTEN, STEP_FUNCTION, STEP_LOG_QUEUE, STEP_SLAVE, StepExchange
 
 
 @dataclass(frozen=True)
@@ -196,45 +198,24 @@ SHARE_VR = 0x7FFFFF00
 """The first of the three value references the C front uses to offer its buffer (no variable has them)."""
 SHARE_ACK = -1.0
 """What the slave writes into the buffer's "outputs written" slot to take it."""
+DIRECT_STEP_ENV = "TRAS_COSIM_DIRECT_STEP"
+"""Environment variable: ``0`` makes the slave not offer the front its stepper, so that every fmi2DoStep goes
+through pythonfmu's wrapper (the same steps, about 2 us slower); read at each handshake."""
 
 
-class SharedValues:
-    """The buffer of doubles the FMU's C front shares with the slave (``cosim/build/front/fmi_front.c``, section
-    "the shared values"): a header [inputs newer, outputs written], the Real inputs, then the Real outputs, each
-    in value reference order.
+def shared_doubles(address: int, count: int) -> memoryview:
+    """The ``count`` doubles of the front's buffer at ``address``, as a memoryview of format ``d``."""
+    return memoryview((ctypes.c_double * count).from_address(address)).cast("B").cast("d")
 
-    In StepComplete the front writes the inputs a host sets into their slots and flags them newer; :meth:`take_inputs`
-    gives them to the slave at the start of doStep. :meth:`give_outputs` writes the outputs at the end of a doStep
-    that succeeded; the front answers the host's getReal from them until the slave may change. The inputs and
-    outputs are read and written as one block each, with :mod:`struct` over the buffer's bytes (native doubles).
-    """
 
-    __slots__ = ("header", "memory", "read_inputs", "write_outputs", "outputs_offset", "input_names",
-                 "output_order")
-
-    def __init__(self, address: int, input_names: tuple[str, ...], output_order: tuple[int, ...]) -> None:
-        n_in, n_out = len(input_names), len(output_order)
-        self.header = (ctypes.c_double * 2).from_address(address)
-        self.memory = memoryview((ctypes.c_char * (16 + 8 * (n_in + n_out))).from_address(address)).cast("B")
-        self.read_inputs = struct.Struct(f"={n_in}d").unpack_from
-        self.write_outputs = struct.Struct(f"={n_out}d").pack_into
-        self.outputs_offset = 16 + 8 * n_in
-        self.input_names = input_names
-        self.output_order = None if output_order == tuple(range(n_out)) else _tuple_getter(itemgetter, output_order)
-        self.header[1] = SHARE_ACK
-
-    def take_inputs(self, attributes: dict[str, Any]) -> None:
-        """Copy inputs newer than the slave's into its attributes."""
-        header = self.header
-        if header[0]:
-            store(attributes, self.input_names, self.read_inputs(self.memory, 16))
-            header[0] = 0.0
-
-    def give_outputs(self, values: tuple[float, ...]) -> None:
-        """Write the published ``values`` (in ``OUTPUTS`` order) into the output slots, flagged written."""
-        self.write_outputs(self.memory, self.outputs_offset,
-                           *(values if self.output_order is None else self.output_order(values)))
-        self.header[1] = 1.0
+def offer_stepper(view: memoryview, *objects: object) -> None:
+    """Write the addresses of the slave's do_step function, the slave and its log queue into the stepper slots,
+    if each is exact as a double (it is on 64-bit Linux); else leave the slots 0, and the front uses pythonfmu's
+    doStep. The front takes its own references to them before the handshake's call returns to it."""
+    addresses = [id(item) for item in objects]
+    if all(float(address) == address for address in addresses):
+        for slot, address in zip((STEP_FUNCTION, STEP_SLAVE, STEP_LOG_QUEUE), addresses, strict=True):
+            view[slot] = float(address)
 
 
 def _output_property(index: int, name: str) -> property:
@@ -297,9 +278,8 @@ class DeclaredSlave(Fmi2Slave):
             )
         self.input_names = tuple(v.name for v in self.VARIABLES if v.causality == "input")
         self._accessors = _Accessors(self.VARIABLES, self.OUTPUTS)
-        self._read_inputs = _tuple_getter(itemgetter, self.input_names) if self.input_names else None
         self._read_outputs = _tuple_getter(attrgetter, self.OUTPUTS)
-        self._shared: SharedValues | None = None
+        self._exchange = StepExchange(self.input_names)
 
     def _setter(self, var: Var):
         if var.causality == "input":
@@ -371,14 +351,20 @@ class DeclaredSlave(Fmi2Slave):
             attributes["initial_outputs_stale"] = True
 
     def _take_shared_values(self, offer: list[float]) -> None:
-        """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours."""
+        """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours
+        (``cosim/build/front/fmi_front.c``, "the shared values"): acknowledge it, and offer the front the stepper
+        unless :data:`DIRECT_STEP_ENV` is ``0``."""
         address, n_inputs, n_outputs = (int(value) for value in offer)
         reals = [v for v in self.VARIABLES if v.type_name == "Real"]  # in value reference order (registration's)
         inputs = tuple(v.name for v in reals if v.causality == "input")
         outputs = [v.name for v in reals if v.causality == "output"]
-        if (n_inputs, n_outputs) == (len(inputs), len(outputs)) and sorted(outputs) == sorted(self.OUTPUTS):
-            order = tuple(self.OUTPUTS.index(name) for name in outputs)
-            self._shared = SharedValues(address, inputs, order)
+        if ((n_inputs, n_outputs) == (len(inputs), len(outputs)) and inputs == self.input_names
+                and sorted(outputs) == sorted(self.OUTPUTS)):
+            view = shared_doubles(address, HEADER + n_inputs + n_outputs)
+            self._exchange.attach(view, tuple(self.OUTPUTS.index(name) for name in outputs))
+            view[OUTPUTS_WRITTEN] = SHARE_ACK
+            if os.environ.get(DIRECT_STEP_ENV) != "0":
+                offer_stepper(view, type(self).do_step, self, self.log_queue)
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""
@@ -425,24 +411,25 @@ class DeclaredSlave(Fmi2Slave):
         self.initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        """One communication step: the inputs taken (from the front's buffer if newer), the checks, the core's
+        step, its outputs checked and published. Never raises an Exception: a refused step is logged and False
+        (fmi2Discard)."""
         try:
-            if self._shared is not None:
-                self._shared.take_inputs(self.__dict__)
+            exchange = self._exchange
+            inputs_finite = exchange.take_inputs(self.__dict__)
             if self.failure is not None:
                 raise SlaveFailure(self.failure)
             if not self.initialized:
                 raise SlaveFailure("doStep called before exitInitializationMode")
-            if not (math.isfinite(step_size) and step_size > 0.0):
+            if not (step_size > 0.0 and math.isfinite(step_size)):
                 raise SlaveFailure(f"communicationStepSize = {step_size!r}: must be positive and finite")
-            if self._read_inputs is not None and not math.isfinite(sum(self._read_inputs(self.__dict__))):
+            if not inputs_finite:
                 self._check_inputs(current_time)
             self.step(current_time, step_size)
             values = self._read_outputs(self.core)
-            if not math.isfinite(sum(values)):  # one test for all; the sum of huge finite values may overflow
+            if not exchange.give_outputs(values):
                 self._check_outputs(values, current_time + step_size)
             self._published = values
-            if self._shared is not None:
-                self._shared.give_outputs(values)
             return True
         except StepRefused as failure:
             self.log(str(failure), Fmi2Status.error)
@@ -452,7 +439,7 @@ class DeclaredSlave(Fmi2Slave):
         return False
 
     def _check_inputs(self, current_time: float) -> None:
-        """A SlaveFailure naming the first non-finite input (their sum may also overflow: then none is)."""
+        """A SlaveFailure naming the first non-finite input."""
         for name in self.input_names:
             value = self.__dict__[name]
             if not math.isfinite(value):

@@ -8,6 +8,7 @@ import json
 import math
 import subprocess
 import sys
+from array import array
 from dataclasses import replace
 from importlib.machinery import ExtensionFileLoader
 from pathlib import Path
@@ -17,6 +18,7 @@ import pytest
 from conftest import MainJob
 from test_c_host import host  # noqa: F401 - the compiled C host, a fixture
 
+import fmu_plant.fmi.exchange as exchange_source
 from cosim.build.fmu_builder import build_fmu
 from cosim.build.fmu_recipes import CONTROLLER, PLANT
 from cosim.build.mypyc_build import CORE_MODULES, EXT_SUFFIX, MANIFEST, compile_cores, core_modules
@@ -83,8 +85,9 @@ def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_
     for fmu in ("TrasPlant", "TrasController"):  # the slave base (Python) runs its per-value loops compiled
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
         assert isinstance(exchange.__loader__, ExtensionFileLoader)
-        assert _slave_base_globals(compiled_cores, fmu)["store"] is exchange.store
-        assert not inspect.isfunction(exchange.store)
+        assert _slave_base_globals(compiled_cores, fmu)["StepExchange"] is exchange.StepExchange
+        assert not inspect.isfunction(exchange.StepExchange.take_inputs)
+        assert not inspect.isfunction(exchange.StepExchange.give_outputs)
     assert inspect.isfunction(installed_cores().modules["fmu_plant.plant"].PlantCore.advance)
     assert "fmu_plant.plant" not in sys.modules or sys.modules["fmu_plant.plant"].__file__.endswith(".py")
 
@@ -165,15 +168,40 @@ def test_without_loadable_compiled_cores_the_sources_run_and_say_so_once(how: st
     assert all(reason in line for line in notes), notes
 
 
+SPECIAL = [0.0, -0.0, 5e-324, sys.float_info.max, math.inf, -math.inf, math.nan, 1, True]
+"""Values a finiteness test must tell apart: zeros, the smallest subnormal, the largest double, infinities, NaN,
+and an int and a bool (a restored state's inputs may be ints)."""
+
+
+def _exchange_answers(module) -> list[str]:
+    """What a ``StepExchange`` of ``module`` answers and writes for each special value: as a newer input in the
+    buffer, as an input in the attributes, as an output; with the buffer's bytes and the attributes after."""
+    answers = []
+    for value in SPECIAL:
+        buffer = array("d", [0.0] * (module.HEADER + 2 + 3))
+        exchange = module.StepExchange(("a", "b"))
+        before = exchange.take_inputs({"a": 0.0, "b": value})  # no buffer yet: the attributes alone
+        exchange.attach(memoryview(buffer), (2, 0, 1))
+        buffer[module.NEWER_INPUTS] = 1.0
+        buffer[module.HEADER + 1] = float(value)
+        attributes = {"a": 0.5, "b": 0.25, "kept": "kept"}
+        newer = exchange.take_inputs(attributes)
+        again = exchange.take_inputs(attributes | {"a": value})  # not newer now: the attributes' own value
+        given = [exchange.give_outputs(outputs) for outputs in ((value, 1.0, 2.0), (0.0, value, 2.5))]
+        answers.append(repr((before, newer, again, given, sorted(attributes.items()), buffer.tobytes())))
+    return answers
+
+
 def test_the_compiled_loops_and_finiteness_test_answer_as_the_python_ones(compiled_cores) -> None:
-    special = [0.0, -0.0, 5e-324, sys.float_info.max, math.inf, -math.inf, math.nan, 1, True]
     finite = compiled_cores.modules["TrasPlant:fmu_plant.finite"].finite
-    assert [finite(x) for x in special] == [math.isfinite(x) for x in special]
+    assert [finite(x) for x in SPECIAL] == [math.isfinite(x) for x in SPECIAL]
+    assert exchange_source.__file__.endswith(".py")  # the host's own copy: the Python source
+    interpreted = _exchange_answers(exchange_source)
+    assert interpreted[0].startswith("(True, True, True, [True, True]")  # zeros: finite, taken and written
+    assert interpreted[6].startswith("(False, False, False, [False, False]")  # NaN: refused everywhere
     for fmu in ("TrasPlant", "TrasController"):
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
-        attributes = {"a": 0.0, "b": "kept"}
-        exchange.store(attributes, ("a", "c"), (1.5, 2.5))
-        assert attributes == {"a": 1.5, "b": "kept", "c": 2.5}
+        assert _exchange_answers(exchange) == interpreted
 
 
 @pytest.mark.slow
@@ -186,8 +214,8 @@ def test_without_loadable_compiled_cores_the_slave_base_runs_its_loops_from_sour
     assert cores.note and NOTE in cores.note
     for fmu in ("TrasPlant", "TrasController"):
         exchange = cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
-        assert exchange.__file__.endswith(".py") and inspect.isfunction(exchange.store)
-        assert _slave_base_globals(cores, fmu)["store"] is exchange.store
+        assert exchange.__file__.endswith(".py") and inspect.isfunction(exchange.StepExchange.take_inputs)
+        assert _slave_base_globals(cores, fmu)["StepExchange"] is exchange.StepExchange
 
 
 ISOLATION = """

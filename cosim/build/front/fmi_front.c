@@ -12,6 +12,9 @@
    - forwards the valid calls, with no allocation on the way;
    - answers the co-simulation step's fmi2SetReal of inputs and fmi2GetReal of outputs from a buffer it shares
      with the Python slave, so that a step enters Python once, in fmi2DoStep (section "the shared values");
+   - steps the Python slave itself in fmi2DoStep, calling its do_step through the CPython C API and passing the
+     messages it queued to the host's logger, where the slave offered that in the same handshake; else it
+     forwards fmi2DoStep to pythonfmu (python_calls.c);
    - keeps the experiment's time: fmi2SetupExperiment refuses impossible times and tolerances, fmi2DoStep a
      currentCommunicationPoint that is not the last successful time, which fmi2GetRealStatus answers;
    - owns the FMU states: it recognises its own live states by address, so a foreign, freed or made-up state
@@ -21,7 +24,9 @@
    Status rules: a call that returns fmi2Error puts the instance in state Error (FMI 2.0: the simulation
    cannot go on; getters, fmi2Reset, fmi2SetFMUstate, fmi2FreeInstance stay allowed). fmi2Fatal puts it in
    state Fatal: every later call returns fmi2Fatal and nothing reaches pythonfmu again, not even
-   fmi2FreeInstance (pythonfmu has released the instance's Python objects by then). fmi2Discard from
+   fmi2FreeInstance (pythonfmu has released the instance's Python objects by then), unless the Fatal came from the
+   front's own call of the slave's do_step: then pythonfmu's instance is whole, and fmi2FreeInstance frees it
+   (the front has dropped its references to the slave at the Fatal). fmi2Discard from
    fmi2DoStep leaves the instance in StepComplete, as in the Reference-FMUs. fmi2ExitInitializationMode and
    the state functions return fmi2Error when the model logged an fmi2Error message during the call (pythonfmu
    itself can only return OK or Fatal there). fmi2FreeInstance ignores an instance it does not know, so a
@@ -42,6 +47,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "python_calls.h"
 #include "python_runtime.h"
 
 /* --- the variable table --------------------------------------------------------------------------------- */
@@ -252,6 +258,8 @@ typedef struct Instance {
     double *shared;               /* the values shared with the Python slave (SHARED_HEADER + inputs + outputs) */
     int sharing;                  /* the slave took the buffer: its input slots mirror the slave's inputs */
     int outputs_fresh;            /* the output slots are the slave's outputs (set by a doStep, until a change) */
+    PythonStepper stepper;        /* what fmi2DoStep calls the slave with, or empty: pythonfmu's DoStep then */
+    int intact_at_fatal;          /* in state Fatal from a direct step: pythonfmu's instance is whole, and freed */
     double time;                  /* the last successful time: the start time, then the end of each step that
                                      succeeded, or a restored state's; the next fmi2DoStep must start here */
     int capturing;                /* keep the model's Error messages in model_error instead of sending them */
@@ -394,15 +402,24 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
 /* --- the shared values ---------------------------------------------------------------------------------------- */
 /* pythonfmu makes every fmi2GetReal and fmi2SetReal a Python call of its own (1.5-2.5 us each, timed alone).
    A co-simulation step is: set the inputs, doStep, get the outputs. With this buffer it enters Python once, in
-   fmi2DoStep; the values are the same doubles either way.
+   fmi2DoStep; the values are the same doubles either way. In fmi2DoStep itself the front calls the slave's do_step
+   directly where the slave offered that, which saves pythonfmu's wrapper (python_calls.c).
 
    - Handshake: after fmi2Instantiate, and after fmi2Reset (pythonfmu then makes a new Python slave), the front
      calls pythonfmu's fmi2SetReal with the reserved references SHARE_VR, SHARE_VR + 1, SHARE_VR + 2 (no variable
      has them) and the values (buffer address, number of Real inputs, number of Real outputs). The slave
-     (fmu_plant/fmi/slave_base.py) acknowledges by writing SHARE_ACK into the header; without it the front forwards
-     every call as before.
-   - Layout, in doubles: the header [inputs newer, outputs written], the Real inputs in value reference order,
-     the Real outputs in value reference order.
+     (fmu_plant/fmi/slave_base.py, the slots in exchange.py) acknowledges by writing SHARE_ACK into the header;
+     without it the front forwards
+     every call as before. With the acknowledgement the slave may offer its stepper: the addresses of its do_step
+     function, of itself and of its log queue (pythonfmu's list of LogMsg), in the header's stepper slots (exact as
+     doubles: 64-bit Linux addresses have 47 bits). The front then holds a strong reference to each, calls
+     do_step(slave, currentCommunicationPoint, communicationStepSize) in fmi2DoStep (True is fmi2OK, False
+     fmi2Discard, an exception fmi2Fatal with its text logged) and passes the queued messages on through
+     inner_logger, as pythonfmu would, and empties the queue. The references are dropped when the slave is
+     replaced (fmi2Reset), at fmi2Fatal from such a step and at fmi2FreeInstance. Slots left 0, or a C API not in
+     the process, leave fmi2DoStep to pythonfmu.
+   - Layout, in doubles: the header [inputs newer, outputs written, do_step function, slave, log queue], the Real
+     inputs in value reference order, the Real outputs in value reference order.
    - The input slots always hold the slave's input values, or newer ones. In StepComplete an fmi2SetReal of
      inputs only writes them there and flags them newer, with no Python call; the slave takes them at the start
      of its next doStep. Every other call into pythonfmu hands newer inputs over first (one fmi2SetReal). A
@@ -413,7 +430,7 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
      change, fmi2SetFMUstate), fmi2GetReal of outputs and inputs is answered from the buffer. */
 #define SHARE_VR 0x7FFFFF00u /* pythonfmu passes references to Python as C ints */
 #define SHARE_ACK (-1.0)
-enum { NEWER_INPUTS, OUTPUTS_WRITTEN, SHARED_HEADER };
+enum { NEWER_INPUTS, OUTPUTS_WRITTEN, STEP_FUNCTION, STEP_SLAVE, STEP_LOG_QUEUE, SHARED_HEADER };
 
 static long slot_of[N_VARIABLES]; /* the buffer index of a Real input or output, else -1 */
 static fmi2ValueReference input_refs[N_VARIABLES];
@@ -450,8 +467,18 @@ static void pull_inputs(Instance *in) {
     }
 }
 
+/* The address a header slot holds, or 0 if it holds none (not a whole number an address can be). */
+static uintptr_t address_in(double slot) {
+    if (!(slot > 0.0 && slot < 18446744073709551616.0)) { /* 2^64; false for NaN */
+        return 0;
+    }
+    uintptr_t address = (uintptr_t)slot;
+    return (double)address == slot ? address : 0;
+}
+
 /* Offer the buffer to the (new) Python slave; the status of pythonfmu's fmi2SetReal (OK when not offered). */
 static fmi2Status share(Instance *in) {
+    python_stepper_drop(&in->stepper);
     in->sharing = 0;
     in->outputs_fresh = 0;
     pthread_once(&slots_found, find_slots);
@@ -464,12 +491,16 @@ static fmi2Status share(Instance *in) {
     }
     const fmi2ValueReference refs[3] = {SHARE_VR, SHARE_VR + 1, SHARE_VR + 2};
     const fmi2Real values[3] = {(double)address, (double)n_inputs, (double)n_outputs};
-    in->shared[OUTPUTS_WRITTEN] = 0.0;
+    for (int slot = OUTPUTS_WRITTEN; slot < SHARED_HEADER; slot++) {
+        in->shared[slot] = 0.0; /* a slot the new slave leaves alone must not hold the last slave's address */
+    }
     fmi2Status status = inner.SetReal(in->inner, refs, 3, values);
     if (status == fmi2OK && in->shared[OUTPUTS_WRITTEN] == SHARE_ACK) {
         in->shared[OUTPUTS_WRITTEN] = 0.0;
         in->sharing = 1;
         pull_inputs(in);
+        python_stepper_take(&in->stepper, address_in(in->shared[STEP_FUNCTION]), address_in(in->shared[STEP_SLAVE]),
+                            address_in(in->shared[STEP_LOG_QUEUE]));
     }
     return status;
 }
@@ -636,6 +667,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     if (share(in) > fmi2Warning) {
         host_log(functions, name, "fmi2Instantiate: the Python slave refused the front's shared values");
+        python_stepper_drop(&in->stepper);
         inner.FreeInstance(in->inner);
         free(in->shared);
         free(in->name);
@@ -663,7 +695,8 @@ void fmi2FreeInstance(fmi2Component c) {
     if (in == NULL) {
         return; /* NULL, or freed before */
     }
-    if (in->state != FATAL) {
+    python_stepper_drop(&in->stepper); /* before pythonfmu drops its own reference to the slave */
+    if (in->state != FATAL || in->intact_at_fatal) {
         inner.FreeInstance(in->inner);
     }
     free(in->shared); /* after a Fatal, pythonfmu is never called again: the slave cannot touch it */
@@ -758,6 +791,8 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN("fmi2Reset", MASK_Reset)
     in->outputs_fresh = 0;
+    in->sharing = 0;
+    python_stepper_drop(&in->stepper); /* pythonfmu replaces the slave: nothing may call the old one again */
     fmi2Status status = inner.Reset(in->inner);
     if (status <= fmi2Warning) {
         in->state = INSTANTIATED;
@@ -783,6 +818,28 @@ static int same_time(double host, double own, double step) {
     return magnitude(host - own) <= TIME_TOLERANCE * scale; /* false for NaN */
 }
 
+/* A message the slave queued during a direct step, passed on as pythonfmu would pass it. */
+static void relay_message(void *context, int status, const char *category, const char *message) {
+    inner_logger(context, NULL, (fmi2Status)status, category, message);
+}
+
+/* The slave's do_step called by the front (section "the shared values"): True is fmi2OK and False fmi2Discard, as
+   pythonfmu maps them; an exception that escaped it (the slave catches every Exception: a KeyboardInterrupt, a
+   MemoryError) is fmi2Fatal with its text, and the slave is released as pythonfmu releases it. */
+static fmi2Status step_directly(Instance *in, double time, double step) {
+    char why[900];
+    int done = python_stepper_call(&in->stepper, time, step, relay_message, in, why, sizeof why);
+    if (done < 0) {
+        python_stepper_drop(&in->stepper);
+        in->intact_at_fatal = 1;
+        char text[1024];
+        snprintf(text, sizeof text, "fmi2DoStep: an exception escaped the Python slave's do_step: %s", why);
+        inner_logger(in, NULL, fmi2Fatal, "logStatusFatal", text);
+        return fmi2Fatal;
+    }
+    return done ? fmi2OK : fmi2Discard;
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     BEGIN("fmi2DoStep", MASK_DoStep)
@@ -795,8 +852,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (in->sharing) {
         in->shared[OUTPUTS_WRITTEN] = 0.0; /* the slave takes newer inputs itself */
     }
-    fmi2Status status = settle(in, inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
-                                                noSetFMUStatePriorToCurrentPoint));
+    fmi2Status status = settle(in, in->stepper.function != NULL
+                                       ? step_directly(in, currentCommunicationPoint, communicationStepSize)
+                                       : inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
+                                                      noSetFMUStatePriorToCurrentPoint));
     in->outputs_fresh = in->sharing && status <= fmi2Warning && in->shared[OUTPUTS_WRITTEN] != 0.0;
     if (status <= fmi2Warning) {
         in->time = currentCommunicationPoint + communicationStepSize;
