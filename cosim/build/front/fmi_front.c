@@ -17,6 +17,7 @@
      forwards fmi2DoStep to pythonfmu (python_calls.c);
    - keeps the experiment's time: fmi2SetupExperiment refuses impossible times and tolerances, fmi2DoStep a
      currentCommunicationPoint that is not the last successful time, which fmi2GetRealStatus answers;
+     fmi2GetBooleanStatus answers fmi2Terminated: true once a doStep returned fmi2Discard, as pythonfmu has it;
    - owns the FMU states: it recognises its own live states by address, so a foreign, freed or made-up state
      is refused unread, and frames the serialized form with the GUID, a format version and a CRC32 (section
      "FMU states").
@@ -32,9 +33,10 @@
    itself can only return OK or Fatal there). fmi2FreeInstance ignores an instance it does not know, so a
    repeated call is harmless.
 
-   Logging: pythonfmu always logs to the front; messages of status Error and Fatal, and the front's own, always
-   reach the host's logger; the others only with logging on and, if categories were set, in one of them.
-   Each message is passed as the logger's format with no arguments, its '%' signs doubled. */
+   Logging: pythonfmu always logs to the front, and so does the front's own doStep with the messages the slave
+   queued; messages of status Error and Fatal, and the front's own, always reach the host's logger; the others
+   only with logging on and, if categories were set, in one of them. Each message is passed as the logger's
+   format with no arguments, its '%' signs doubled. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
@@ -260,6 +262,8 @@ typedef struct Instance {
     int outputs_fresh;            /* the output slots are the slave's outputs (set by a doStep, until a change) */
     PythonStepper stepper;        /* what fmi2DoStep calls the slave with, or empty: pythonfmu's DoStep then */
     int intact_at_fatal;          /* in state Fatal from a direct step: pythonfmu's instance is whole, and freed */
+    int discarded;                /* a doStep returned fmi2Discard: fmi2Terminated is true from then on (pythonfmu's
+                                     rule, which neither fmi2Reset nor fmi2SetFMUstate undoes) */
     double time;                  /* the last successful time: the start time, then the end of each step that
                                      succeeded, or a restored state's; the next fmi2DoStep must start here */
     int capturing;                /* keep the model's Error messages in model_error instead of sending them */
@@ -860,6 +864,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (status <= fmi2Warning) {
         in->time = currentCommunicationPoint + communicationStepSize;
     }
+    in->discarded = in->discarded || status == fmi2Discard;
     return status;
 }
 
@@ -1341,8 +1346,20 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return settle(in, inner.GetRealStatus(in->inner, s, value));
 }
 
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    BEGIN("fmi2GetBooleanStatus", MASK_GetStatus)
+    if (value == NULL) {
+        return fail(in, "fmi2GetBooleanStatus: value is NULL");
+    }
+    if (s == fmi2Terminated) {
+        *value = in->discarded ? fmi2True : fmi2False; /* the same with the front's own doStep as with pythonfmu's */
+        return fmi2OK;
+    }
+    FORWARD(in, 0)
+    return settle(in, inner.GetBooleanStatus(in->inner, s, value));
+}
+
 STATUS_GETTER(Integer, fmi2Integer)
-STATUS_GETTER(Boolean, fmi2Boolean)
 STATUS_GETTER(String, fmi2String)
 
 static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
