@@ -12,13 +12,17 @@ from __future__ import annotations
 import math
 from typing import Final
 
-HEADER: Final = 5
-"""Doubles before the inputs: inputs newer, outputs written, and the three stepper slots."""
 NEWER_INPUTS: Final = 0
+"""Header slot: nonzero when the input slots hold inputs newer than the slave's attributes."""
 OUTPUTS_WRITTEN: Final = 1
-STEP_FUNCTION: Final = 2
-STEP_SLAVE: Final = 3
-STEP_LOG_QUEUE: Final = 4
+"""Header slot: the slave writes 1 when it wrote its outputs; FRONT_READS there means the front reads them itself."""
+STEPPER: Final = 2
+"""Header slots from here: the addresses of the slave's do_step function, the slave, its log queue, its attribute
+dict and the tuple of its Real inputs' names (0: none offered)."""
+STEPPER_OFFERED: Final = 5
+HEADER: Final = STEPPER + STEPPER_OFFERED
+"""Doubles before the inputs."""
+FRONT_READS: Final = -2.0
 
 
 class StepExchange:
@@ -57,13 +61,14 @@ class StepExchange:
 
     def give_outputs(self, values: tuple[float, ...]) -> bool:
         """If every one of ``values`` (a step's outputs, in ``OUTPUTS`` order) is finite, write them into the
-        buffer's output slots, flagged written, and return True; else False and nothing written."""
+        buffer's output slots, flagged written (unless the front reads them itself), and return True; else False
+        and nothing written."""
         for i in range(len(values)):
             value = values[i]
             if math.isinf(value) or math.isnan(value):
                 return False
         view = self.view
-        if view is not None:
+        if view is not None and view[OUTPUTS_WRITTEN] != FRONT_READS:
             order = self.output_order
             offset = self.outputs_offset
             for k in range(len(order)):

@@ -47,7 +47,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from ..model.refusals import StepRefused
-from .exchange import HEADER, OUTPUTS_WRITTEN, STEP_FUNCTION, STEP_LOG_QUEUE, STEP_SLAVE, StepExchange
+from .exchange import HEADER, OUTPUTS_WRITTEN, STEPPER, STEPPER_OFFERED, StepExchange
 
 
 @dataclass(frozen=True)
@@ -209,12 +209,13 @@ def shared_doubles(address: int, count: int) -> memoryview:
 
 
 def offer_stepper(view: memoryview, *objects: object) -> None:
-    """Write the addresses of the slave's do_step function, the slave and its log queue into the stepper slots,
-    if each is exact as a double (it is on 64-bit Linux); else leave the slots 0, and the front uses pythonfmu's
-    doStep. The front takes its own references to them before the handshake's call returns to it."""
+    """Write the addresses of ``objects`` (the slave's do_step function, the slave, its log queue, its attribute
+    dict and the tuple of its Real inputs' names) into the stepper slots, if each is exact as a double (it is on
+    64-bit Linux); else leave the slots 0, and the front uses pythonfmu's doStep. The front takes its own
+    references to them when the handshake's call has returned, while the slave still holds each."""
     addresses = [id(item) for item in objects]
-    if all(float(address) == address for address in addresses):
-        for slot, address in zip((STEP_FUNCTION, STEP_SLAVE, STEP_LOG_QUEUE), addresses, strict=True):
+    if len(addresses) == STEPPER_OFFERED and all(float(address) == address for address in addresses):
+        for slot, address in enumerate(addresses, STEPPER):
             view[slot] = float(address)
 
 
@@ -353,7 +354,8 @@ class DeclaredSlave(Fmi2Slave):
     def _take_shared_values(self, offer: list[float]) -> None:
         """Take the C front's buffer (address, number of Real inputs, of Real outputs) if its layout is ours
         (``cosim/build/front/fmi_front.c``, "the shared values"): acknowledge it, and offer the front the stepper
-        unless :data:`DIRECT_STEP_ENV` is ``0``."""
+        (it then moves the step's values itself, so the outputs' slots must be in ``OUTPUTS`` order) unless
+        :data:`DIRECT_STEP_ENV` is ``0``."""
         address, n_inputs, n_outputs = (int(value) for value in offer)
         reals = [v for v in self.VARIABLES if v.type_name == "Real"]  # in value reference order (registration's)
         inputs = tuple(v.name for v in reals if v.causality == "input")
@@ -361,10 +363,12 @@ class DeclaredSlave(Fmi2Slave):
         if ((n_inputs, n_outputs) == (len(inputs), len(outputs)) and inputs == self.input_names
                 and sorted(outputs) == sorted(self.OUTPUTS)):
             view = shared_doubles(address, HEADER + n_inputs + n_outputs)
-            self._exchange.attach(view, tuple(self.OUTPUTS.index(name) for name in outputs))
+            order = tuple(self.OUTPUTS.index(name) for name in outputs)
+            self._exchange.attach(view, order)
             view[OUTPUTS_WRITTEN] = SHARE_ACK
-            if os.environ.get(DIRECT_STEP_ENV) != "0":
-                offer_stepper(view, type(self).do_step, self, self.log_queue)
+            if os.environ.get(DIRECT_STEP_ENV) != "0" and order == tuple(range(n_outputs)):
+                # the front reads the outputs from _published in slot order; the attribute dict is never replaced
+                offer_stepper(view, type(self).do_step, self, self.log_queue, self.__dict__, self.input_names)
 
     def _refresh_initial_outputs(self) -> None:
         """In initialisation mode, compute the outputs (InitialUnknowns) from the present start values."""

@@ -175,7 +175,8 @@ and an int and a bool (a restored state's inputs may be ints)."""
 
 def _exchange_answers(module) -> list[str]:
     """What a ``StepExchange`` of ``module`` answers and writes for each special value: as a newer input in the
-    buffer, as an input in the attributes, as an output; with the buffer's bytes and the attributes after."""
+    buffer, as an input in the attributes, as an output (written, then left to the front); with the buffer's bytes
+    and the attributes after."""
     answers = []
     for value in SPECIAL:
         buffer = array("d", [0.0] * (module.HEADER + 2 + 3))
@@ -188,7 +189,10 @@ def _exchange_answers(module) -> list[str]:
         newer = exchange.take_inputs(attributes)
         again = exchange.take_inputs(attributes | {"a": value})  # not newer now: the attributes' own value
         given = [exchange.give_outputs(outputs) for outputs in ((value, 1.0, 2.0), (0.0, value, 2.5))]
-        answers.append(repr((before, newer, again, given, sorted(attributes.items()), buffer.tobytes())))
+        written = buffer.tobytes()
+        buffer[module.OUTPUTS_WRITTEN] = module.FRONT_READS
+        given.append(exchange.give_outputs((3.0, 4.0, value)))  # checked, not written
+        answers.append(repr((before, newer, again, given, sorted(attributes.items()), written, buffer.tobytes())))
     return answers
 
 
@@ -197,8 +201,8 @@ def test_the_compiled_loops_and_finiteness_test_answer_as_the_python_ones(compil
     assert [finite(x) for x in SPECIAL] == [math.isfinite(x) for x in SPECIAL]
     assert exchange_source.__file__.endswith(".py")  # the host's own copy: the Python source
     interpreted = _exchange_answers(exchange_source)
-    assert interpreted[0].startswith("(True, True, True, [True, True]")  # zeros: finite, taken and written
-    assert interpreted[6].startswith("(False, False, False, [False, False]")  # NaN: refused everywhere
+    assert interpreted[0].startswith("(True, True, True, [True, True, True]")  # zeros: finite, taken and written
+    assert interpreted[6].startswith("(False, False, False, [False, False, False]")  # NaN: refused everywhere
     for fmu in ("TrasPlant", "TrasController"):
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
         assert _exchange_answers(exchange) == interpreted

@@ -415,15 +415,19 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
      (fmu_plant/fmi/slave_base.py, the slots in exchange.py) acknowledges by writing SHARE_ACK into the header;
      without it the front forwards
      every call as before. With the acknowledgement the slave may offer its stepper: the addresses of its do_step
-     function, of itself and of its log queue (pythonfmu's list of LogMsg), in the header's stepper slots (exact as
-     doubles: 64-bit Linux addresses have 47 bits). The front then holds a strong reference to each, calls
-     do_step(slave, currentCommunicationPoint, communicationStepSize) in fmi2DoStep (True is fmi2OK, False
-     fmi2Discard, an exception fmi2Fatal with its text logged) and passes the queued messages on through
-     inner_logger, as pythonfmu would, and empties the queue. The references are dropped when the slave is
-     replaced (fmi2Reset), at fmi2Fatal from such a step and at fmi2FreeInstance. Slots left 0, or a C API not in
-     the process, leave fmi2DoStep to pythonfmu.
-   - Layout, in doubles: the header [inputs newer, outputs written, do_step function, slave, log queue], the Real
-     inputs in value reference order, the Real outputs in value reference order.
+     function, of itself, of its log queue (pythonfmu's list of LogMsg), of its attribute dict and of the tuple of
+     its Real inputs' names, in the header's stepper slots (exact as doubles: 64-bit Linux addresses have 47 bits).
+     The front then holds a strong reference to each, and fmi2DoStep steps the slave itself (python_calls.c):
+     newer inputs from their slots into the slave's attributes, do_step(slave, currentCommunicationPoint,
+     communicationStepSize) with FRONT_READS in the "outputs written" slot (the slave then leaves the output slots
+     to the front), True is fmi2OK and the slave's _published outputs go into their slots, False is fmi2Discard,
+     an exception fmi2Fatal with its text logged; the messages the step queued go through inner_logger, as
+     pythonfmu passes them, and the queue is emptied. The references are dropped when the slave is replaced
+     (fmi2Reset), at fmi2Fatal from such a step and at fmi2FreeInstance. Slots left 0, or a C API not in the
+     process, leave fmi2DoStep to pythonfmu.
+   - Layout, in doubles: the header [inputs newer, outputs written, then the stepper: do_step function, slave,
+     log queue, attribute dict, input names], the Real inputs in value reference order, the Real outputs in value
+     reference order.
    - The input slots always hold the slave's input values, or newer ones. In StepComplete an fmi2SetReal of
      inputs only writes them there and flags them newer, with no Python call; the slave takes them at the start
      of its next doStep. Every other call into pythonfmu hands newer inputs over first (one fmi2SetReal). A
@@ -434,7 +438,8 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
      change, fmi2SetFMUstate), fmi2GetReal of outputs and inputs is answered from the buffer. */
 #define SHARE_VR 0x7FFFFF00u /* pythonfmu passes references to Python as C ints */
 #define SHARE_ACK (-1.0)
-enum { NEWER_INPUTS, OUTPUTS_WRITTEN, STEP_FUNCTION, STEP_SLAVE, STEP_LOG_QUEUE, SHARED_HEADER };
+#define FRONT_READS (-2.0)
+enum { NEWER_INPUTS, OUTPUTS_WRITTEN, STEPPER_SLOTS, SHARED_HEADER = STEPPER_SLOTS + STEPPER_OFFERED };
 
 static long slot_of[N_VARIABLES]; /* the buffer index of a Real input or output, else -1 */
 static fmi2ValueReference input_refs[N_VARIABLES];
@@ -503,8 +508,11 @@ static fmi2Status share(Instance *in) {
         in->shared[OUTPUTS_WRITTEN] = 0.0;
         in->sharing = 1;
         pull_inputs(in);
-        python_stepper_take(&in->stepper, address_in(in->shared[STEP_FUNCTION]), address_in(in->shared[STEP_SLAVE]),
-                            address_in(in->shared[STEP_LOG_QUEUE]));
+        uintptr_t offered[STEPPER_OFFERED];
+        for (int i = 0; i < STEPPER_OFFERED; i++) {
+            offered[i] = address_in(in->shared[STEPPER_SLOTS + i]);
+        }
+        python_stepper_take(&in->stepper, offered);
     }
     return status;
 }
@@ -832,7 +840,13 @@ static void relay_message(void *context, int status, const char *category, const
    MemoryError) is fmi2Fatal with its text, and the slave is released as pythonfmu releases it. */
 static fmi2Status step_directly(Instance *in, double time, double step) {
     char why[900];
-    int done = python_stepper_call(&in->stepper, time, step, relay_message, in, why, sizeof why);
+    const double *newer = in->shared[NEWER_INPUTS] != 0.0 ? in->shared + SHARED_HEADER : NULL;
+    in->shared[NEWER_INPUTS] = 0.0;
+    in->shared[OUTPUTS_WRITTEN] = FRONT_READS;
+    int read = 0;
+    int done = python_stepper_call(&in->stepper, time, step, newer, n_inputs, in->shared + SHARED_HEADER + n_inputs,
+                                   n_outputs, &read, relay_message, in, why, sizeof why);
+    in->shared[OUTPUTS_WRITTEN] = read ? 1.0 : 0.0; /* else fmi2GetReal asks the slave */
     if (done < 0) {
         python_stepper_drop(&in->stepper);
         in->intact_at_fatal = 1;
@@ -856,7 +870,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (in->sharing) {
         in->shared[OUTPUTS_WRITTEN] = 0.0; /* the slave takes newer inputs itself */
     }
-    fmi2Status status = settle(in, in->stepper.function != NULL
+    fmi2Status status = settle(in, in->sharing && in->stepper.published_key != NULL
                                        ? step_directly(in, currentCommunicationPoint, communicationStepSize)
                                        : inner.DoStep(in->inner, currentCommunicationPoint, communicationStepSize,
                                                       noSetFMUStatePriorToCurrentPoint));

@@ -6,29 +6,35 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* What the front keeps to step a slave without pythonfmu: strong references to the slave's do_step function,
-   the slave and its log queue (a list of LogMsg), or three NULLs. */
+/* The objects the slave offers, in this order, by address. */
+enum { STEPPER_FUNCTION, STEPPER_SLAVE, STEPPER_LOG_QUEUE, STEPPER_ATTRIBUTES, STEPPER_INPUT_NAMES, STEPPER_OFFERED };
+
+/* What the front keeps to step a slave without pythonfmu: strong references to the slave's do_step function, the
+   slave, its log queue (a list of LogMsg), its attribute dict and the names of its Real inputs (a tuple of str,
+   in value reference order), and the key "_published"; or all NULL. */
 typedef struct {
-    void *function;
-    void *slave;
-    void *log_queue;
+    void *objects[STEPPER_OFFERED];
+    void *published_key;
 } PythonStepper;
 
 /* Where the messages a step queued go, in order: status (fmi2Status), category ("" for None) and text. */
 typedef void PythonLogSink(void *context, int status, const char *category, const char *message);
 
-/* Take strong references to the objects at the three addresses (the GIL taken and released here); 1 if
-   taken, 0 if the C API the calls need is not in the process (the stepper stays empty). */
-int python_stepper_take(PythonStepper *stepper, uintptr_t function, uintptr_t slave, uintptr_t log_queue);
+/* Take strong references to the objects at the offered addresses (the GIL taken and released here); 1 if taken,
+   0 if an address is 0 or the C API the calls need is not in the process (the stepper stays empty). */
+int python_stepper_take(PythonStepper *stepper, const uintptr_t offered[STEPPER_OFFERED]);
 
 /* Drop the references, under the GIL, while Python runs (after it was finalised there is nothing to drop); the
    stepper is empty afterwards. Harmless on an empty stepper. */
 void python_stepper_drop(PythonStepper *stepper);
 
-/* function(slave, t, h) under the GIL, then each message it queued to sink and the queue emptied. 1 if it
-   returned a true value, 0 a false one, -1 if an exception escaped (its type and text in why, the error
-   cleared). */
-int python_stepper_call(const PythonStepper *stepper, double t, double h, PythonLogSink *sink, void *context,
+/* One step under the GIL: the n_inputs values of inputs (unless NULL) set as the slave's input attributes, then
+   function(slave, t, h); after a true return the n_outputs doubles of the slave's _published tuple into outputs
+   (*outputs_read 1, or 0 if it is not a tuple of that many floats); then each message the step queued to sink and
+   the queue emptied. 1 if do_step returned a true value, 0 a false one, -1 if an exception escaped (its type and
+   text in why, the error cleared). */
+int python_stepper_call(const PythonStepper *stepper, double t, double h, const double *inputs, size_t n_inputs,
+                        double *outputs, size_t n_outputs, int *outputs_read, PythonLogSink *sink, void *context,
                         char *why, size_t why_size);
 
 #endif
