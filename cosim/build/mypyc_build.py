@@ -47,9 +47,9 @@ CORE_MODULES = (
     "fmu_controller.reference", "fmu_controller.thrust_map", "fmu_controller.ismc", "fmu_controller.ekf",
     "fmu_controller.actuation", "fmu_controller.controller",
 )
-"""The compiled modules: the model, tables, rotor, saturation, the slave base's loop over the inputs (``exchange``),
-the finiteness test, actuators and plant core; the references, inverse thrust maps, ISMC, EKF, actuation and
-controller core. Parameters, slaves and the rest of the FMI glue stay Python."""
+"""The compiled modules: the model, tables, rotor, saturation, the slave base's exchange of a step's values
+(``exchange``), the finiteness test, actuators and plant core; the references, inverse thrust maps, ISMC, EKF,
+actuation and controller core. Parameters, slaves and the rest of the FMI glue stay Python."""
 MANIFEST = "compiled_cores.json"
 """In the FMU's ``resources/``: the ABI tag (extension suffix), the group library and the compiled modules."""
 EXT_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]

@@ -82,7 +82,7 @@ def test_the_fmus_compiled_cores_are_extension_modules_and_native_code(compiled_
     assert {name for recipe in (PLANT, CONTROLLER) for name in core_modules(recipe.packages)} == set(CORE_MODULES)
     model = compiled_cores.modules["TrasController:fmu_plant.model.tras_model"].TrasModel
     assert not inspect.isfunction(model.accelerations)  # a compiled method, not Python byte code
-    for fmu in ("TrasPlant", "TrasController"):  # the slave base (Python) runs its per-value loops compiled
+    for fmu in ("TrasPlant", "TrasController"):  # the slave base (Python) runs its exchange of values compiled
         exchange = compiled_cores.modules[f"{fmu}:fmu_plant.fmi.exchange"]
         assert isinstance(exchange.__loader__, ExtensionFileLoader)
         assert _slave_base_globals(compiled_cores, fmu)["StepExchange"] is exchange.StepExchange
