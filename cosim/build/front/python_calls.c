@@ -143,8 +143,8 @@ static void deliver_messages(PyObject *queue, PythonLogSink *sink, void *context
         py.DecRef(category);
         py.DecRef(text);
     }
-    if (size > 0 && py.List_SetSlice(queue, 0, size, NULL) != 0) {
-        py.Err_Clear();
+    if (size < 0 || (size > 0 && py.List_SetSlice(queue, 0, size, NULL) != 0)) {
+        py.Err_Clear(); /* not a list, or out of memory: nothing more to pass on */
     }
 }
 
