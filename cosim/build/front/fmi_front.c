@@ -413,10 +413,10 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
      calls pythonfmu's fmi2SetReal with the reserved references SHARE_VR, SHARE_VR + 1, SHARE_VR + 2 (no variable
      has them) and the values (buffer address, number of Real inputs, number of Real outputs). The slave
      (fmu_plant/fmi/slave_base.py, the slots in exchange.py) acknowledges by writing SHARE_ACK into the header;
-     without it the front forwards
-     every call as before. With the acknowledgement the slave may offer its stepper: the addresses of its do_step
-     function, of itself, of its log queue (pythonfmu's list of LogMsg), of its attribute dict and of the tuple of
-     its Real inputs' names, in the header's stepper slots (exact as doubles: 64-bit Linux addresses have 47 bits).
+     without it the front forwards every call as before. With the acknowledgement the slave may offer its
+     stepper: the addresses of its do_step function, of itself, of its log queue (pythonfmu's list of LogMsg), of
+     its attribute dict and of the tuple of its Real inputs' names, in the header's stepper slots (exact as
+     doubles: 64-bit Linux addresses have 47 bits).
      The front then holds a strong reference to each, and fmi2DoStep steps the slave itself (python_calls.c):
      newer inputs from their slots into the slave's attributes, do_step(slave, currentCommunicationPoint,
      communicationStepSize) with FRONT_READS in the "outputs written" slot (the slave then leaves the output slots
@@ -430,11 +430,11 @@ static fmi2Status check_references(Instance *in, const char *function, int type,
      reference order.
    - The input slots always hold the slave's input values, or newer ones. In StepComplete an fmi2SetReal of
      inputs only writes them there and flags them newer, with no Python call; the slave takes them at the start
-     of its next doStep. Every other call into pythonfmu hands newer inputs over first (one fmi2SetReal). A
+     of its next doStep (or the front hands them over itself, in its own doStep). Every other call into pythonfmu hands newer inputs over first (one fmi2SetReal). A
      forwarded fmi2SetReal copies its inputs into the slots, and after a call that gives the slave inputs of its
      own (instantiation, fmi2Reset, fmi2SetFMUstate) the front reads them back.
    - The slave writes its outputs into the output slots at the end of each doStep that succeeds, and flags
-     them written. From then until the next call into pythonfmu that may change the slave (a setter, a state
+     them written (in the front's own doStep the front reads them into the slots). From then until the next call into pythonfmu that may change the slave (a setter, a state
      change, fmi2SetFMUstate), fmi2GetReal of outputs and inputs is answered from the buffer. */
 #define SHARE_VR 0x7FFFFF00u /* pythonfmu passes references to Python as C ints */
 #define SHARE_ACK (-1.0)
@@ -837,7 +837,8 @@ static void relay_message(void *context, int status, const char *category, const
 
 /* The slave's do_step called by the front (section "the shared values"): True is fmi2OK and False fmi2Discard, as
    pythonfmu maps them; an exception that escaped it (the slave catches every Exception: a KeyboardInterrupt, a
-   MemoryError) is fmi2Fatal with its text, and the slave is released as pythonfmu releases it. */
+   MemoryError) is fmi2Fatal with its text, and the front's references are dropped (pythonfmu's instance, whole,
+   is freed at fmi2FreeInstance). */
 static fmi2Status step_directly(Instance *in, double time, double step) {
     char why[900];
     const double *newer = in->shared[NEWER_INPUTS] != 0.0 ? in->shared + SHARED_HEADER : NULL;
