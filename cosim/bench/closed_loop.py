@@ -23,6 +23,7 @@ from ..build.mypyc_build import EXT_SUFFIX, MANIFEST
 from ..common.archive import read_zip, reproducible_zip
 from ..common.paths import artifacts_dir
 from ..run.master import Cosimulation
+from ..run.step_kernel import load_kernel
 from ..system.description import Component, SystemDescription, load_system
 from ..system.scenario import Scenario, load_scenario
 from .floor import build_floor_fmu
@@ -91,6 +92,7 @@ def run_benchmark(repeat: int = 3, progress: bool = True, fmu_dir: Path | None =
     simulated = scenario.stop_time - scenario.start_time
     _say(f"bench: the {simulated:g} s paper scenario ({scenario.steps} steps, every output recorded to CSV) with "
          f"compiled and with interpreted cores, the floor and paper-rig, {repeat} interleaved round(s), the best kept")
+    _say(f"  the steps run in {load_kernel()[1]}")
     if not all(f"resources/{MANIFEST}" in read_zip(fmu_dir / recipe.file_name) for recipe in RECIPES):
         _say(f"  note: the FMUs in {fmu_dir} have no compiled cores (built with --no-compile): both loops interpret")
     with tempfile.TemporaryDirectory(prefix="tras_bench_") as tmp:

@@ -16,7 +16,6 @@ and ``--no-compile`` builds from any interpreter too.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import tempfile
@@ -25,6 +24,7 @@ from xml.etree import ElementTree as ET
 
 import fmpy
 
+from ..common.c_compiler import find_c_compiler, missing_compiler
 from .front import find_python
 
 FRONT_DIR = Path(__file__).resolve().parent / "front"
@@ -85,11 +85,10 @@ def model_header(model_description: bytes, preferred: str | None = None) -> str:
 
 
 def compiler() -> str:
-    """The C compiler: ``$CC`` or ``cc``."""
-    name = os.environ.get("CC", "cc")
-    if shutil.which(name) is None:
-        raise FrontBuildError(f"building the FMUs needs a C compiler: '{name}' is not on PATH "
-                              "(Debian/Ubuntu: apt-get install gcc)")
+    """The C compiler (:func:`~cosim.common.c_compiler.find_c_compiler`)."""
+    name = find_c_compiler()
+    if name is None:
+        raise FrontBuildError(f"building the FMUs needs a C compiler: {missing_compiler()}")
     return name
 
 

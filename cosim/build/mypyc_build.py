@@ -38,6 +38,7 @@ import sysconfig
 import tempfile
 from pathlib import Path
 
+from ..common.paths import cache_root
 from .front_builder import compiler
 
 CORE_MODULES = (
@@ -111,7 +112,7 @@ def cache_dir() -> Path | None:
         return None
     if chosen:
         return Path(chosen)
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "tras-cosim", "compiled")
+    return cache_root() / "compiled"
 
 
 def _sources(stage: Path, packages: tuple[str, ...]) -> dict[str, bytes]:

@@ -60,10 +60,14 @@ def artifacts_dir() -> Path:
     return _chosen_dir() or packaged_artifacts_dir()
 
 
+def cache_root() -> Path:
+    """The project's user cache: ``$XDG_CACHE_HOME/tras-cosim``, ``~/.cache/tras-cosim`` if the variable is unset."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tras-cosim"
+
+
 def user_cache_dir() -> Path:
     """``$XDG_CACHE_HOME/tras-cosim/artifacts``, ``~/.cache/tras-cosim/artifacts`` if the variable is unset."""
-    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(cache) / "tras-cosim" / "artifacts"
+    return cache_root() / "artifacts"
 
 
 def build_dir() -> Path:

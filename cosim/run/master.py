@@ -8,9 +8,11 @@ PWM computed at t_k-1: one sample (1 ms) of extra delay in the loop.
 
 Every output of every component is recorded at every communication point into ``results.csv`` (FMI
 cross-check layout: time first, quoted names), written as the run goes, a block of rows at a time
-(:mod:`cosim.run.recording`). The stepping loop makes the raw ctypes calls with everything that does not
-depend on the step prepared before it: getReal writes straight into the recording block, and a scenario's
-signals are written only at the steps where they change.
+(:mod:`cosim.run.recording`). The steps run a block at a time in the C stepping kernel
+(:mod:`cosim.run.step_kernel`), or where it cannot be built in the Python loops (:mod:`cosim.run.python_steps`),
+which make the same FMI calls; everything that does not depend on the step is prepared before it: getReal
+writes straight into the recording block, and a scenario's signals are written between blocks, at the steps
+where they change.
 
 A run that stops early keeps its whole rows and says why in one line (:class:`RunStopped`): an FMU's
 error, a divergence (an FMU's message that says "diverged"), Ctrl-C (SIGINT only sets a flag that
@@ -22,18 +24,17 @@ the run's ``status``.
 from __future__ import annotations
 
 import bisect
-import ctypes
 import json
 import math
 import signal as os_signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from fmpy.fmi2 import fmi2True
 from tqdm import tqdm
 
 from ..common.errors import ConfigError
@@ -42,8 +43,10 @@ from ..system.description import SYSTEM_FILE, SystemDescription, load_system
 from ..system.scenario import Scenario, Signal
 from ..system.scenario_check import check_scenario
 from .fmu_instance import FMI2_WARNING, STATUS_NAMES, FmuCallError, FmuInstance, RealPort
+from .python_steps import python_steps
 from .recording import BLOCK_ROWS, OutputError, Recorder, output_error
-from .stepping_plan import ComponentPlan
+from .step_kernel import kernel_steps, load_kernel
+from .stepping_plan import ComponentPlan, StepStop
 
 GRID_RESOLUTION = 1e-6
 """The time grid start + k step must resolve the step: ulp(|t|) <= GRID_RESOLUTION * step at every t."""
@@ -149,13 +152,6 @@ class _InterruptFlag:
             os_signal.signal(os_signal.SIGINT, previous)
 
 
-class _Stop(Exception):
-    """Raised inside the stepping loop when a call returns a status above Warning."""
-
-    def __init__(self, position: int, status: int, call: str, t: float, row: int) -> None:
-        self.position, self.status, self.call, self.t, self.row = position, status, call, t, row
-
-
 class _Node:
     """One component during a run: its FMU instance and preallocated ports."""
 
@@ -195,6 +191,8 @@ class Cosimulation:
         self.message_marks = {node.name: 0 for node in self.nodes}
         self._prepared: Scenario | None = None
         """The scenario the input ports were last made for."""
+        self.stepping = ""
+        """What ran the steps of the last run: the C stepping kernel, or the Python loops and why."""
         self._wire()
 
     def _wire(self) -> None:
@@ -349,22 +347,30 @@ class Cosimulation:
                 position=position, component=raw.component, input_values=None if inputs is None else inputs.values,
                 feeds=node.feeds, set_real=raw.set_real, input_refs=None if inputs is None else inputs.refs,
                 input_count=None if inputs is None else inputs.count, do_step=raw.do_step, get_real=raw.get_real,
-                output_refs=outputs.refs, output_count=outputs.count, views=recorder.views(column, outputs.size)))
+                output_refs=outputs.refs, output_count=outputs.count, column=column,
+                views=recorder.views(column, outputs.size)))
             column += outputs.size
         return plan
+
+    def _stepper(self, plan: list[ComponentPlan], scenario: Scenario,
+                 recorder: Recorder) -> Callable[[int, int, int], None]:
+        """The stepping function of this run: the C kernel's where it loads, else the Python loops'."""
+        kernel, self.stepping = load_kernel()
+        t0, h = scenario.start_time, scenario.step_size
+        if kernel is None:
+            return python_steps(plan, scenario.coupling, t0, h)
+        return kernel_steps(kernel, plan, scenario.coupling, t0, h, recorder.block_memory(), recorder.width)
 
     def _step_all(self, scenario: Scenario, recorder: Recorder, interrupt: _InterruptFlag, progress: bool) -> None:
         """Every step of the run, block by block; returns early (without raising) after Ctrl-C."""
         steps, h, t0 = scenario.steps, scenario.step_size, scenario.start_time
         plan = self._plan(recorder)
-        latest = []  # per component, the ctypes array holding its latest outputs
         for component, node in zip(plan, self.nodes, strict=True):
             component.views[0][:] = node.outputs.values  # row 0: the outputs after initialisation
-            latest.append(component.views[0])
+        step_block = self._stepper(plan, scenario, recorder)
         changes = sorted((k, position, index, value) for position, node in enumerate(self.nodes)
                          for index, signal in node.signals for k, value in signal_changes(signal, t0, h, steps))
         changes.append((steps + 1, -1, -1, 0.0))
-        step_block = self._gauss_seidel_steps if scenario.coupling == "gauss-seidel" else self._jacobi_steps
         first_row, k, c = 0, 0, 0  # record index of the block's row 0, next step, next signal change
         bar = tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, desc=scenario.name)
         try:
@@ -376,8 +382,8 @@ class Cosimulation:
                 block_end = first_row + BLOCK_ROWS - 1  # step k writes row k + 1 - first_row of the block
                 end = min(block_end, changes[c][0], steps)
                 try:
-                    step_block(plan, latest, t0, h, k, end, first_row - 1)
-                except _Stop as stopped:
+                    step_block(k, end, first_row - 1)
+                except StepStop as stopped:
                     recorder.flush(stopped.row)
                     raise self._stopped(stopped) from None
                 bar.update(end - k)
@@ -390,58 +396,7 @@ class Cosimulation:
         finally:
             bar.close()
 
-    @staticmethod
-    def _gauss_seidel_steps(plan: list[ComponentPlan], latest: list, t0: float, h: float, k_first: int,
-                            k_end: int, base: int) -> None:
-        """Steps k_first..k_end-1, each component on the outputs of those before it in this step; the
-        outputs after step k go to the block's row k - base."""
-        t_arg, h_arg = ctypes.c_double(), ctypes.c_double(h)
-        components = [(c.position, c.component, c.input_values, c.feeds, c.set_real, c.input_refs, c.input_count,
-                       c.do_step, c.get_real, c.output_refs, c.output_count, c.views) for c in plan]
-        for k in range(k_first, k_end):
-            t_arg.value = t = t0 + k * h
-            row = k - base
-            for (position, component, in_values, feeds, set_real, in_refs, n_in, do_step, get_real, out_refs,
-                 n_out, views) in components:
-                if in_values is not None:
-                    for index, source, source_index in feeds:
-                        in_values[index] = latest[source][source_index]
-                    if (status := set_real(component, in_refs, n_in, in_values)) > FMI2_WARNING:
-                        raise _Stop(position, status, "setReal", t, row)
-                if (status := do_step(component, t_arg, h_arg, fmi2True)) > FMI2_WARNING:
-                    raise _Stop(position, status, "doStep", t, row)
-                out = views[row]
-                if (status := get_real(component, out_refs, n_out, out)) > FMI2_WARNING:
-                    raise _Stop(position, status, "getReal", t + h, row)
-                latest[position] = out
-
-    @staticmethod
-    def _jacobi_steps(plan: list[ComponentPlan], latest: list, t0: float, h: float, k_first: int, k_end: int,
-                      base: int) -> None:
-        """Steps k_first..k_end-1, every component on the outputs of the previous step."""
-        t_arg, h_arg = ctypes.c_double(), ctypes.c_double(h)
-        setting = [(c.position, c.component, c.input_values, c.feeds, c.set_real, c.input_refs, c.input_count)
-                   for c in plan if c.input_values is not None]
-        stepping = [(c.position, c.component, c.do_step) for c in plan]
-        getting = [(c.position, c.component, c.get_real, c.output_refs, c.output_count, c.views) for c in plan]
-        for k in range(k_first, k_end):
-            t_arg.value = t = t0 + k * h
-            row = k - base
-            for position, component, in_values, feeds, set_real, in_refs, n_in in setting:
-                for index, source, source_index in feeds:
-                    in_values[index] = latest[source][source_index]
-                if (status := set_real(component, in_refs, n_in, in_values)) > FMI2_WARNING:
-                    raise _Stop(position, status, "setReal", t, row)
-            for position, component, do_step in stepping:
-                if (status := do_step(component, t_arg, h_arg, fmi2True)) > FMI2_WARNING:
-                    raise _Stop(position, status, "doStep", t, row)
-            for position, component, get_real, out_refs, n_out, views in getting:
-                if (status := get_real(component, out_refs, n_out, views[row])) > FMI2_WARNING:
-                    raise _Stop(position, status, "getReal", t + h, row)
-            for position, _, _, _, _, views in getting:
-                latest[position] = views[row]
-
-    def _stopped(self, stopped: _Stop) -> RunStopped:
+    def _stopped(self, stopped: StepStop) -> RunStopped:
         """The one-line error for a call that failed in the loop: a divergence, or the FMU's own message."""
         node = self.nodes[stopped.position]
         reason = node.instance.last_problem()
@@ -499,7 +454,7 @@ def write_run_metadata(out_dir: Path, scenario: Scenario, result: RunResult, cos
         "scenario": scenario.name, "coupling": scenario.coupling, "step_size": scenario.step_size,
         "start_time": scenario.start_time, "stop_time": scenario.stop_time, "status": result.status,
         "reason": result.reason, "end_time": result.end_time, "steps": result.steps,
-        "stepping_seconds": result.stepping_seconds,
+        "stepping_seconds": result.stepping_seconds, "stepping": cosim.stepping,
         "real_time_factor": simulated / result.stepping_seconds if result.stepping_seconds > 0 else None,
         "fmus": {n.name: {"file": n.instance.path.name, "guid": n.instance.model_description.guid}
                  for n in cosim.nodes},

@@ -114,6 +114,10 @@ class Recorder:
         row_type = ctypes.c_double * size
         return [row_type.from_buffer(self.block, 8 * (row * self.width + column)) for row in range(BLOCK_ROWS)]
 
+    def block_memory(self) -> ctypes.Array:
+        """The whole block as one ctypes array of doubles, row after row (what the C stepping kernel writes)."""
+        return (ctypes.c_double * self.block.size).from_buffer(self.block)
+
     def flush(self, count: int) -> None:
         """The block's first ``count`` rows are whole: keep them and write them to the CSV."""
         if count <= 0:

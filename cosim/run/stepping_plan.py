@@ -26,10 +26,27 @@ class ComponentPlan:
     """(input index, position of the source component, index among its outputs) per connection."""
     set_real: Callable[..., int]
     input_refs: Any | None
-    input_count: int | None
+    input_count: Any | None
     do_step: Callable[..., int]
     get_real: Callable[..., int]
     output_refs: Any
-    output_count: int
+    output_count: Any
+    """The number of outputs, as a ctypes ``c_size_t`` (as the loops pass it)."""
+    column: int
+    """The recording block's column of its first output."""
     views: Sequence[Any]
     """The recording block's rows of this component's outputs, one ctypes array per row."""
+
+
+CALLS = ("setReal", "doStep", "getReal")
+"""The calls of a step, by the number the C stepping kernel gives them (``step_kernel.c``)."""
+
+
+class StepStop(Exception):
+    """Raised by a stepping loop when a call returns a status above Warning: the component's position, the
+    status, the call (one of :data:`CALLS`), the time of the call (s: the end of the step for getReal) and the
+    recording block's row that step would have filled."""
+
+    def __init__(self, position: int, status: int, call: str, t: float, row: int) -> None:
+        super().__init__(position, status, call, t, row)
+        self.position, self.status, self.call, self.t, self.row = position, status, call, t, row

@@ -3,6 +3,7 @@ advance, killed processes' extraction folders; and the structure of a step (FMI 
 
 from __future__ import annotations
 
+import ctypes
 import errno
 import json
 import os
@@ -199,9 +200,14 @@ FMI_ENTRIES = ("do_step", "get_real", "set_real", "get_integer", "set_integer", 
 SLAVE_BASE = os.path.join("fmu_plant", "fmi", "slave_base.py")
 
 
-def test_each_step_makes_three_fmi_calls_per_component_one_python_call_and_no_numpy_call(fmus: Path) -> None:
+@pytest.mark.parametrize("stepping", ["c", "python"])
+def test_each_step_makes_three_fmi_calls_per_component_one_python_call_and_no_numpy_call(
+        fmus: Path, stepping: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """A regression in structure shows up here: an extra FMI call per step, a getReal or setReal that enters
-    Python again (the C front answers them from the values it shares with the slave), numpy back in the FMUs."""
+    Python again (the C front answers them from the values it shares with the slave), numpy back in the FMUs.
+    The same in the C stepping kernel and in the Python loops: the FMI functions they are given are counting
+    C callbacks in front of the FMU's own."""
+    monkeypatch.setenv("TRAS_COSIM_STEPPING", stepping)
     steps = 200
     scenario = replace(load_scenario("robust"), start_time=4.9, stop_time=4.9 + steps * 1e-3)  # t_on inside
     calls: dict[str, int] = {}
@@ -222,11 +228,20 @@ def test_each_step_makes_three_fmi_calls_per_component_one_python_call_and_no_nu
                             or event == "c_call" and str(getattr(arg, "__module__", "")).startswith("numpy")):
             numpy_calls.append(str(arg) if event == "c_call" else code.co_name)
 
+    pointer = ctypes.c_void_p
+    prototypes = {  # FMI 2.0's signatures; the callback passes every argument on as the C type it is
+        "fmi2SetReal": ctypes.CFUNCTYPE(ctypes.c_int, pointer, pointer, ctypes.c_size_t, pointer),
+        "fmi2GetReal": ctypes.CFUNCTYPE(ctypes.c_int, pointer, pointer, ctypes.c_size_t, pointer),
+        "fmi2DoStep": ctypes.CFUNCTYPE(ctypes.c_int, pointer, ctypes.c_double, ctypes.c_double, ctypes.c_int)}
+    c_types = {"fmi2SetReal": (pointer, pointer, ctypes.c_size_t, pointer),
+               "fmi2GetReal": (pointer, pointer, ctypes.c_size_t, pointer),
+               "fmi2DoStep": (pointer, ctypes.c_double, ctypes.c_double, ctypes.c_int)}
+
     def counted(name: str, function: Callable[..., int]) -> Callable[..., int]:
         def call(*args: object) -> int:
             fmi_calls[name] = fmi_calls.get(name, 0) + 1
-            return function(*args)
-        return call
+            return function(*(kind(arg) for kind, arg in zip(c_types[name], args, strict=True)))
+        return prototypes[name](call)
 
     with Cosimulation(fmu_dir=fmus) as cosim:
         cosim.initialize(scenario)
