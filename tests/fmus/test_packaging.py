@@ -9,6 +9,7 @@ hook stays off) and gets the wheel with ``pip install --no-deps``: nothing is do
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import site
@@ -173,6 +174,9 @@ def test_the_installed_wheel_runs_from_an_empty_folder(installed: Path, empty: P
     assert ("**Verdict: tracking met, actuation met.** In detail: the 2 claims of the paper that apply are all met; "
             "the steady-state claims do not apply") in report
     assert len(list((empty / "results" / "short").glob("fig*.png"))) == 9  # the paper's 6 and Figs. 12-14
+    stepping = json.loads((empty / "results" / "short" / "run.json").read_text())["stepping"]
+    kernels = empty.parent / "home" / ".cache" / "tras-cosim" / "kernel"  # built from the wheel's step_kernel.c
+    assert stepping == f"the C stepping kernel ({next(kernels.glob('step_kernel-*.so'))})"
 
     listing = in_empty_folder(installed, empty, "tras-cosim", "--help").stdout
     assert f"built-in scenarios: {', '.join(builtin_scenarios())} " in listing
