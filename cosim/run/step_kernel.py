@@ -8,7 +8,8 @@ every interpreter.
 
 The library is built into the user cache (``$XDG_CACHE_HOME/tras-cosim/kernel/``, named by the hash of its
 source and flags, so a changed source builds anew) at the first run that needs it, and written there atomically,
-so concurrent workers of a sweep may race safely. Where there is no C compiler, or the build fails, the master
+so concurrent workers of a sweep may race safely; where the cache cannot be written, it is built for the process
+alone in a temporary folder. Where there is no C compiler, or the build fails, the master
 runs its Python loops (:mod:`cosim.run.python_steps`), with the same results; :func:`load_kernel` says why.
 ``$TRAS_COSIM_STEPPING`` chooses: ``python`` (the Python loops), ``c`` (the kernel, and an error if it cannot
 be built), or unset (the kernel where it can be built).
@@ -84,10 +85,21 @@ def _build(target: Path) -> str | None:
 @functools.cache
 def _kernel() -> tuple[ctypes.CDLL | None, str]:
     library = _library_path(cache_root() / "kernel")
-    if not library.is_file():
-        problem = _build(library)
-        if problem is not None:
+    if library.is_file():
+        return _load(library, str(library))
+    problem = _build(library)
+    if problem is None:
+        return _load(library, str(library))
+    if find_c_compiler() is None or not problem.startswith("cannot"):
+        return None, problem
+    with tempfile.TemporaryDirectory(prefix="tras_kernel_") as folder:  # the cache cannot be written
+        private = _library_path(Path(folder))
+        if _build(private) is not None:
             return None, problem
+        return _load(private, f"built for this process only: {problem}")  # mapped, so it may be removed
+
+
+def _load(library: Path, where: str) -> tuple[ctypes.CDLL | None, str]:
     try:
         kernel = ctypes.CDLL(str(library))
     except OSError as error:
@@ -98,7 +110,7 @@ def _kernel() -> tuple[ctypes.CDLL | None, str]:
         function.argtypes = [ctypes.POINTER(_Component), ctypes.c_long, ctypes.POINTER(ctypes.c_void_p),
                              ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_long, ctypes.c_long,
                              ctypes.c_void_p, ctypes.c_long, ctypes.POINTER(_Stop)]
-    return kernel, f"the C stepping kernel ({library})"
+    return kernel, f"the C stepping kernel ({where})"
 
 
 def stepping_choice() -> str | None:

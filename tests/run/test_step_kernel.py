@@ -7,6 +7,7 @@ and the rows it keeps must be identical, in both couplings. ``$TRAS_COSIM_STEPPI
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import replace
 from pathlib import Path
 
@@ -104,3 +105,14 @@ def test_a_kernel_that_fails_to_compile_is_named_and_the_python_loops_run(
     kernel, note = step_kernel.load_kernel()
     assert kernel is None and "failed on step_kernel.c: " in note and "\n" not in note
     assert not list((tmp_path / "cache" / "tras-cosim" / "kernel").glob("*.partial"))
+
+
+def test_an_unwritable_cache_builds_the_kernel_for_the_process_alone(monkeypatch: pytest.MonkeyPatch,
+                                                                     tmp_path: Path) -> None:
+    (tmp_path / "cache").write_text("a file where the cache folder should be\n")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setattr(step_kernel, "_kernel", step_kernel._kernel.__wrapped__)
+    monkeypatch.delenv(step_kernel.STEPPING_ENV, raising=False)
+    kernel, note = step_kernel.load_kernel()
+    assert kernel is not None and note.startswith("the C stepping kernel (built for this process only: cannot write ")
+    assert kernel.tras_jacobi_steps.restype is ctypes.c_long
