@@ -68,8 +68,9 @@ class CsvFile:
         self.rows = 0
         """Rows on disk, the header not counted."""
 
-    def write(self, data: bytes) -> None:
-        """Append ``data`` (whole lines); on failure keep its whole lines that reached the disk, then raise."""
+    def write(self, data: bytes, lines: int | None = None) -> None:
+        """Append ``data`` (whole lines; ``lines`` of them, counted here if not given); on failure keep its whole
+        lines that reached the disk, then raise."""
         done = 0
         try:
             while done < len(data):
@@ -84,7 +85,7 @@ class CsvFile:
                 pass  # nothing more can be done; the error below says what happened
             raise output_error(self.path, error) from None
         self.size += len(data)
-        self.rows += data.count(b"\n")
+        self.rows += data.count(b"\n") if lines is None else lines
 
     def close(self) -> None:
         if self.fd >= 0:
@@ -130,7 +131,7 @@ class Recorder:
         self.rows += count
         if self.csv is not None:
             try:
-                self.csv.write(csv_rows(block))
+                self.csv.write(csv_rows(block), count)
             finally:
                 self.rows = self.csv.rows  # after a failed write: the rows on disk, all of them whole
 
