@@ -298,6 +298,17 @@ class ControllerCore:
             self.phi_ref, self.psi_ref = phi_m, psi_m
         self.ekf.predict(applied_phi, applied_psi)
 
+    def advance(self, start_time: float, current_time: float, step_size: float, phi_m: float, psi_m: float,
+                reference: Reference | None, omega_main: float, omega_tail: float) -> None:
+        """The samples of the communication step [current_time, current_time + step_size) (s) of the experiment
+        that started at ``start_time`` (:func:`sample_times`), each with the same held inputs (see :meth:`sample`);
+        a :class:`~fmu_plant.model.refusals.StepRefused` for a step of too many samples (:func:`check_sample_count`).
+        """
+        T_s = self.config.T_s
+        check_sample_count(step_size, T_s)
+        for t in sample_times(start_time, current_time, step_size, T_s):
+            self.sample(t, phi_m, psi_m, reference, omega_main, omega_tail)
+
     def drain_warnings(self) -> list[str]:
         """Messages for the log since the last call (e.g. the one-time pi/2 warning)."""
         messages = list(self.warnings)

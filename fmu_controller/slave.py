@@ -28,8 +28,6 @@ from .controller import (
     MIN_SAMPLE_TIME,
     ControllerConfig,
     ControllerCore,
-    check_sample_count,
-    sample_times,
 )
 from .reference import FIELDS, Move
 
@@ -231,13 +229,9 @@ class ControllerSlave(DeclaredSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         core = self.core
-        check_sample_count(step_size, core.config.T_s)
-        times = sample_times(self.start_time, current_time, step_size, core.config.T_s)
-        reference = None
-        if self.use_reference_inputs:
-            reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS)
-        phi_m, psi_m, omega_main, omega_tail = self.phi_m, self.psi_m, self.omega_main, self.omega_tail
-        for t in times:
-            core.sample(t, phi_m, psi_m, reference, omega_main, omega_tail)
-        for message in core.drain_warnings():
-            self.log(message, Fmi2Status.warning)
+        reference = tuple(getattr(self, name) for name in REFERENCE_INPUTS) if self.use_reference_inputs else None
+        core.advance(self.start_time, current_time, step_size, self.phi_m, self.psi_m, reference, self.omega_main,
+                     self.omega_tail)
+        if core.warnings:
+            for message in core.drain_warnings():
+                self.log(message, Fmi2Status.warning)
