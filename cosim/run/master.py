@@ -45,7 +45,7 @@ from ..system.scenario_check import check_scenario
 from .fmu_instance import FMI2_WARNING, STATUS_NAMES, FmuCallError, FmuInstance, RealPort
 from .python_steps import python_steps
 from .recording import BLOCK_ROWS, OutputError, Recorder, output_error
-from .step_kernel import kernel_steps, load_kernel
+from .step_kernel import KernelSteps, load_kernel
 from .stepping_plan import ComponentPlan, StepStop
 
 GRID_RESOLUTION = 1e-6
@@ -359,7 +359,7 @@ class Cosimulation:
         t0, h = scenario.start_time, scenario.step_size
         if kernel is None:
             return python_steps(plan, scenario.coupling, t0, h)
-        return kernel_steps(kernel, plan, scenario.coupling, t0, h, recorder.block_memory(), recorder.width)
+        return KernelSteps(kernel, plan, scenario.coupling, t0, h, recorder.block_memory(), recorder.width)
 
     def _step_all(self, scenario: Scenario, recorder: Recorder, interrupt: _InterruptFlag, progress: bool) -> None:
         """Every step of the run, block by block; returns early (without raising) after Ctrl-C."""

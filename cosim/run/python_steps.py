@@ -17,7 +17,7 @@ FMI2_TRUE = 1
 
 def python_steps(plan: Sequence[ComponentPlan], coupling: str, t0: float,
                  h: float) -> Callable[[int, int, int], None]:
-    """The stepping function for ``plan``, as :func:`~cosim.run.step_kernel.kernel_steps` makes it: ``steps(k_first,
+    """The stepping function for ``plan``, as :class:`~cosim.run.step_kernel.KernelSteps` is: ``steps(k_first,
     k_end, base)`` runs steps k_first to k_end - 1 with the outputs after step k in row k - base of each
     component's ``views``, and raises :class:`StepStop` at a call above Warning. Each component's latest
     outputs start at row 0 (the outputs after initialisation)."""

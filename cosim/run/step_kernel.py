@@ -139,35 +139,36 @@ def _address(function: Callable[..., int]) -> int:
     return ctypes.cast(function, ctypes.c_void_p).value or 0
 
 
-def kernel_steps(kernel: ctypes.CDLL, plan: Sequence[ComponentPlan], coupling: str, t0: float, h: float,
-                 block: ctypes.Array, width: int) -> Callable[[int, int, int], None]:
-    """The kernel's stepping function for ``plan``: ``steps(k_first, k_end, base)`` runs steps k_first to
+class KernelSteps:
+    """The kernel's stepping function for a run's ``plan``: ``steps(k_first, k_end, base)`` runs steps k_first to
     k_end - 1, the outputs after step k going to row k - base of the recording ``block`` (rows of ``width``
     doubles), and raises :class:`StepStop` at a call that returns a status above Warning. Each component's
-    latest outputs start at row 0 (the outputs after initialisation)."""
-    components = (_Component * len(plan))()
-    kept: list[object] = []  # the feeds' arrays, alive as long as the stepping function
-    for c, part in zip(components, plan, strict=True):
-        feeds = (ctypes.c_long * (3 * len(part.feeds)))(*(n for feed in part.feeds for n in feed))
-        kept.append(feeds)
-        c.component, c.column = part.component.value, part.column
-        c.set_real, c.do_step, c.get_real = (_address(f) for f in (part.set_real, part.do_step, part.get_real))
-        if part.input_values is not None:
-            c.input_refs, c.input_count = ctypes.addressof(part.input_refs), part.input_count.value
-            c.input_values = ctypes.addressof(part.input_values)
-            c.feeds, c.feed_count = ctypes.addressof(feeds), len(part.feeds)
-        c.output_refs, c.output_count = ctypes.addressof(part.output_refs), part.output_count.value
-    start = ctypes.addressof(block)
-    latest = (ctypes.c_void_p * len(plan))(*(start + 8 * part.column for part in plan))
-    step = kernel.tras_gauss_seidel_steps if coupling == "gauss-seidel" else kernel.tras_jacobi_steps
-    stop = _Stop()
+    latest outputs start at row 0 (the outputs after initialisation). It holds every array the kernel reads."""
 
-    def steps(k_first: int, k_end: int, base: int) -> None:
-        done = step(components, len(plan), latest, t0, h, k_first, k_end, base, start, width, ctypes.byref(stop))
+    def __init__(self, kernel: ctypes.CDLL, plan: Sequence[ComponentPlan], coupling: str, t0: float, h: float,
+                 block: ctypes.Array, width: int) -> None:
+        self.components = (_Component * len(plan))()
+        self.feeds = [(ctypes.c_long * (3 * len(part.feeds)))(*(n for feed in part.feeds for n in feed))
+                      for part in plan]
+        for c, part, feeds in zip(self.components, plan, self.feeds, strict=True):
+            c.component, c.column = part.component.value, part.column
+            c.set_real, c.do_step, c.get_real = (_address(f) for f in (part.set_real, part.do_step, part.get_real))
+            if part.input_values is not None:
+                c.input_refs, c.input_count = ctypes.addressof(part.input_refs), part.input_count.value
+                c.input_values = ctypes.addressof(part.input_values)
+                c.feeds, c.feed_count = ctypes.addressof(feeds), len(part.feeds)
+            c.output_refs, c.output_count = ctypes.addressof(part.output_refs), part.output_count.value
+        self.plan, self.block, self.width, self.t0, self.h = plan, block, width, t0, h
+        start = ctypes.addressof(block)
+        self.latest = (ctypes.c_void_p * len(plan))(*(start + 8 * part.column for part in plan))
+        self.step = kernel.tras_gauss_seidel_steps if coupling == "gauss-seidel" else kernel.tras_jacobi_steps
+        self.stop = _Stop()
+
+    def __call__(self, k_first: int, k_end: int, base: int) -> None:
+        stop, t0, h = self.stop, self.t0, self.h
+        done = self.step(self.components, len(self.plan), self.latest, t0, h, k_first, k_end, base,
+                         ctypes.addressof(self.block), self.width, ctypes.byref(stop))
         if k_first + done < k_end:
             call = CALLS[stop.call]
             t = t0 + stop.step * h
             raise StepStop(stop.position, stop.status, call, t + h if call == "getReal" else t, stop.step - base)
-
-    steps.kept = (components, kept, latest, block)  # type: ignore[attr-defined]
-    return steps
