@@ -101,7 +101,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.sweep:
         from .bench.sweep import run_sweep_benchmark
 
-        return run_sweep_benchmark(args.repeat, args.fmu_dir)
+        return run_sweep_benchmark(3 if args.repeat is None else args.repeat, args.fmu_dir)
     if args.tools:
         from .bench.closed_loop import run_tools_benchmark
         from .build.ssp import SSP_NAME
@@ -109,7 +109,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return run_tools_benchmark(None if args.fmu_dir is None else args.fmu_dir / SSP_NAME)
     from .bench.closed_loop import run_benchmark
 
-    return run_benchmark(args.repeat, progress=not args.quiet, fmu_dir=args.fmu_dir)
+    return run_benchmark(5 if args.repeat is None else args.repeat, progress=not args.quiet, fmu_dir=args.fmu_dir)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -270,7 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="the paper scenario, compiled against interpreted cores, over a floor of "
                                      "our FMUs with trivial cores")
-    p.add_argument("--repeat", type=int, default=3, help="interleaved rounds of both loops (the best is kept)")
+    p.add_argument("--repeat", type=int, default=None,
+                   help="interleaved rounds (default: 5; with --sweep 3)")
     p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
     p.add_argument("--sweep", action="store_true", help="campaign throughput with 1 and 2 workers instead")
     p.add_argument("--tools", action="store_true", help="the SSP's 60 s in the master, libcosim and ECOS instead")

@@ -83,7 +83,7 @@ def _time_loops(loops: list[tuple[str, SystemDescription | None, Path, Scenario,
     return best
 
 
-def run_benchmark(repeat: int = 3, progress: bool = True, fmu_dir: Path | None = None) -> int:
+def run_benchmark(repeat: int = 5, progress: bool = True, fmu_dir: Path | None = None) -> int:
     """Print compiled / interpreted, then microseconds per step of each loop, the floor and the models' own cost;
     ``repeat`` interleaved rounds of each loop, the best kept; the FMUs of ``fmu_dir`` (default: the artifacts')."""
     scenario, rig = load_scenario("paper"), load_scenario("paper-rig")
