@@ -8,7 +8,6 @@ has it, never ``fork``, and each ends with its coordinator.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -17,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sweep.engines import available_cores, init_worker
+from ..sweep.engines import available_cores, init_worker, worker_context
 from .plant_run import PlantRun, PlantRunFailed
 
 _run: PlantRun | None = None
@@ -44,10 +43,8 @@ class SimulationPool:
 
     def __init__(self, workers: int, fmu: Path, u: np.ndarray, time: np.ndarray, outputs: Sequence[str],
                  base: Mapping[str, Any], points: np.ndarray) -> None:
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         self.workers = workers
-        self.executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start,
+        self.executor = ProcessPoolExecutor(workers, mp_context=worker_context(), initializer=_start,
                                             initargs=(os.getpid(), fmu, u, time, list(outputs), dict(base),
                                                       points))
         for _ in range(workers):  # start them now: they load the FMU while the first simulation runs here

@@ -2,7 +2,8 @@
 
 Every worker is a process of its own with one FMU pair (pythonfmu holds the GIL, so threads would not run
 in parallel). The local pool starts its workers with ``forkserver`` where the platform has it, else
-``spawn``: never ``fork``, which would copy a parent's loaded FMU libraries. A worker exits as soon as its
+``spawn``: never ``fork``, which would copy a parent's loaded FMU libraries; they ignore Ctrl-C from their
+first instruction (:func:`worker_context`). A worker exits as soon as its
 coordinator is gone, even if the coordinator was killed (SIGKILL) and could not shut the pool down; the
 forkserver and multiprocessing's resource tracker then end too, as the workers held their pipes open.
 Dask is imported only here, and only when a Dask engine is chosen; its workers receive the FMUs as
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import multiprocessing.context
 import os
 import select
 import signal
@@ -23,6 +25,7 @@ from collections.abc import Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from multiprocessing import forkserver
 from typing import Any
 
 from .errors import RunLost, SweepError
@@ -37,6 +40,25 @@ CONNECT_TIMEOUT = 30.0
 def available_cores() -> int:
     """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def worker_context() -> multiprocessing.context.BaseContext:
+    """The start method of the pools' workers: ``forkserver`` where the platform has it, else ``spawn``.
+
+    The forkserver is started here with SIGINT ignored (where this is the main thread and it is not running
+    yet). It gives each worker it forks its own start-up handlers, and a worker still importing its modules
+    before :func:`init_worker` runs would otherwise die of a Ctrl-C sent to the process group (exit code 1,
+    which breaks the pool); a process started with SIGINT ignored keeps it ignored, as ``spawn``'s workers do
+    when their coordinator starts them while ignoring it."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    return multiprocessing.get_context("forkserver")
 
 
 COORDINATOR_POLL = 0.5
@@ -78,10 +100,8 @@ class LocalEngine:
 
     def __init__(self, fmus: FmuSet, workers: int | None = None, jobs: int | None = None) -> None:
         self.workers = min(workers or available_cores(), jobs or available_cores())
-        methods = multiprocessing.get_all_start_methods()
-        method = "forkserver" if "forkserver" in methods else "spawn"
         self.fmu_dir = fmus.folder.resolve()
-        self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context(method),
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=worker_context(),
                                         initializer=init_worker, initargs=(os.getpid(),))
         self.description = f"local process pool, {self.workers} worker{'s' * (self.workers != 1)}"
 
