@@ -59,8 +59,13 @@ def _library_path(folder: Path) -> Path:
     return folder / f"step_kernel-{digest}.so"
 
 
+class _Unwritable(Exception):
+    """The kernel's folder cannot be written: ``str()`` says which and why."""
+
+
 def _build(target: Path) -> str | None:
-    """Compile the kernel into ``target`` (written whole, then renamed); None, or why it failed."""
+    """Compile the kernel into ``target`` (written whole, then renamed); None, or why it failed (no compiler, or
+    its error); an :class:`_Unwritable` where ``target``'s folder cannot be written."""
     cc = find_c_compiler()
     if cc is None:
         return f"no C compiler: {missing_compiler()}"
@@ -69,7 +74,7 @@ def _build(target: Path) -> str | None:
         fd, partial = tempfile.mkstemp(prefix=target.stem + "-", suffix=".partial", dir=target.parent)
         os.close(fd)
     except OSError as error:
-        return f"cannot write {target.parent}: {error.strerror or error}"
+        raise _Unwritable(f"cannot write {target.parent}: {error.strerror or error}") from None
     try:
         done = subprocess.run([cc, *CFLAGS, str(SOURCE), "-o", partial], capture_output=True, text=True)
         if done.returncode != 0:
@@ -77,7 +82,7 @@ def _build(target: Path) -> str | None:
         os.replace(partial, target)
         return None
     except OSError as error:
-        return f"cannot build {target}: {error.strerror or error}"
+        raise _Unwritable(f"cannot build {target}: {error.strerror or error}") from None
     finally:
         Path(partial).unlink(missing_ok=True)
 
@@ -85,18 +90,23 @@ def _build(target: Path) -> str | None:
 @functools.cache
 def _kernel() -> tuple[ctypes.CDLL | None, str]:
     library = _library_path(cache_root() / "kernel")
-    if library.is_file():
-        return _load(library, str(library))
-    problem = _build(library)
-    if problem is None:
-        return _load(library, str(library))
-    if find_c_compiler() is None or not problem.startswith("cannot"):
-        return None, problem
-    with tempfile.TemporaryDirectory(prefix="tras_kernel_") as folder:  # the cache cannot be written
-        private = _library_path(Path(folder))
-        if _build(private) is not None:
-            return None, problem
-        return _load(private, f"built for this process only: {problem}")  # mapped, so it may be removed
+    try:
+        problem = None if library.is_file() else _build(library)
+    except _Unwritable as unwritable:
+        return _private_kernel(unwritable)
+    return (None, problem) if problem else _load(library, str(library))
+
+
+def _private_kernel(unwritable: _Unwritable) -> tuple[ctypes.CDLL | None, str]:
+    """The kernel built into a temporary folder, for this process alone (the cache cannot be written); loaded, the
+    library may be removed."""
+    try:
+        with tempfile.TemporaryDirectory(prefix="tras_kernel_") as folder:
+            private = _library_path(Path(folder))
+            problem = _build(private)
+            return (None, problem) if problem else _load(private, f"built for this process only: {unwritable}")
+    except (OSError, _Unwritable):
+        return None, str(unwritable)
 
 
 def _load(library: Path, where: str) -> tuple[ctypes.CDLL | None, str]:
