@@ -1338,44 +1338,28 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
     return value == NULL ? fail(in, "fmi2GetStatus: value is NULL") : settle(in, inner.GetStatus(in->inner, s, value));
 }
 
-#define STATUS_GETTER(Type, CType)                                                                            \
+/* Each status getter: the state and the pointer checked, then OWN (a status kind the front answers itself, with
+   VALUE), else the call forwarded. */
+#define STATUS_GETTER(Type, CType, OWN, VALUE)                                                                \
     fmi2Status fmi2Get##Type##Status(fmi2Component c, const fmi2StatusKind s, CType *value) {                \
         BEGIN("fmi2Get" #Type "Status", MASK_GetStatus)                                                       \
         if (value == NULL) {                                                                                  \
             return fail(in, "fmi2Get" #Type "Status: value is NULL");                                         \
         }                                                                                                     \
+        if (OWN) {                                                                                            \
+            *value = VALUE;                                                                                   \
+            return fmi2OK;                                                                                    \
+        }                                                                                                     \
         FORWARD(in, 0)                                                                                        \
         return settle(in, inner.Get##Type##Status(in->inner, s, value));                                      \
     }
 
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    BEGIN("fmi2GetRealStatus", MASK_GetStatus)
-    if (value == NULL) {
-        return fail(in, "fmi2GetRealStatus: value is NULL");
-    }
-    if (s == fmi2LastSuccessfulTime) {
-        *value = in->time;
-        return fmi2OK;
-    }
-    FORWARD(in, 0)
-    return settle(in, inner.GetRealStatus(in->inner, s, value));
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    BEGIN("fmi2GetBooleanStatus", MASK_GetStatus)
-    if (value == NULL) {
-        return fail(in, "fmi2GetBooleanStatus: value is NULL");
-    }
-    if (s == fmi2Terminated) {
-        *value = in->discarded ? fmi2True : fmi2False; /* the same with the front's own doStep as with pythonfmu's */
-        return fmi2OK;
-    }
-    FORWARD(in, 0)
-    return settle(in, inner.GetBooleanStatus(in->inner, s, value));
-}
-
-STATUS_GETTER(Integer, fmi2Integer)
-STATUS_GETTER(String, fmi2String)
+/* fmi2LastSuccessfulTime is the front's; fmi2Terminated too, with pythonfmu's rule (true once a doStep returned
+   fmi2Discard), so that it is the same with the front's own doStep as with pythonfmu's. */
+STATUS_GETTER(Real, fmi2Real, s == fmi2LastSuccessfulTime, in->time)
+STATUS_GETTER(Boolean, fmi2Boolean, s == fmi2Terminated, in->discarded ? fmi2True : fmi2False)
+STATUS_GETTER(Integer, fmi2Integer, 0, 0)
+STATUS_GETTER(String, fmi2String, 0, NULL)
 
 static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
     BEGIN(function, ANY_STATE)
