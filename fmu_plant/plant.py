@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Final
 
 from .actuators import RotorActuators, ThrustActuators
-from .finite import finite
+from .model.finite import finite
 from .model.parameters import DEFAULTS, MIN_TIME_STEP, ROTOR_DEFAULTS, RotorConstants, TrasParameters
 from .model.refusals import StepRefused
 from .model.rotor import ROTOR_MODELS, lag_problems

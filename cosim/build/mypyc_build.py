@@ -43,7 +43,7 @@ from .front_builder import compiler
 
 CORE_MODULES = (
     "fmu_plant.model.tras_model", "fmu_plant.model.thrust", "fmu_plant.model.rotor", "fmu_plant.model.saturation",
-    "fmu_plant.fmi.exchange", "fmu_plant.finite",
+    "fmu_plant.model.finite", "fmu_plant.fmi.exchange",
     "fmu_plant.actuators", "fmu_plant.plant",
     "fmu_controller.reference", "fmu_controller.thrust_map", "fmu_controller.ismc", "fmu_controller.ekf",
     "fmu_controller.actuation", "fmu_controller.controller",

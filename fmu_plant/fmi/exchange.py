@@ -9,8 +9,9 @@ same result. The buffer's layout is documented once, in ``cosim/build/front/fmi_
 
 from __future__ import annotations
 
-import math
 from typing import Final
+
+from ..model.finite import finite
 
 NEWER_INPUTS: Final = 0
 """Header slot: nonzero when the input slots hold inputs newer than the slave's attributes."""
@@ -55,7 +56,7 @@ class StepExchange:
             view[NEWER_INPUTS] = 0.0
         for i in range(len(names)):
             value: float = attributes[names[i]]
-            if math.isinf(value) or math.isnan(value):
+            if not finite(value):
                 return False
         return True
 
@@ -65,7 +66,7 @@ class StepExchange:
         and nothing written."""
         for i in range(len(values)):
             value = values[i]
-            if math.isinf(value) or math.isnan(value):
+            if not finite(value):
                 return False
         view = self.view
         if view is not None and view[OUTPUTS_WRITTEN] != FRONT_READS:

@@ -197,7 +197,7 @@ def _exchange_answers(module) -> list[str]:
 
 
 def test_the_compiled_loops_and_finiteness_test_answer_as_the_python_ones(compiled_cores) -> None:
-    finite = compiled_cores.modules["TrasPlant:fmu_plant.finite"].finite
+    finite = compiled_cores.modules["TrasPlant:fmu_plant.model.finite"].finite
     assert [finite(x) for x in SPECIAL] == [math.isfinite(x) for x in SPECIAL]
     assert exchange_source.__file__.endswith(".py")  # the host's own copy: the Python source
     interpreted = _exchange_answers(exchange_source)

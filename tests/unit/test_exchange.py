@@ -10,8 +10,8 @@ from array import array
 
 import numpy as np
 
-from fmu_plant.finite import finite
 from fmu_plant.fmi.exchange import FRONT_READS, HEADER, NEWER_INPUTS, OUTPUTS_WRITTEN, StepExchange
+from fmu_plant.model.finite import finite
 
 SPECIAL = [0.0, -0.0, 1.0, -1.0, sys.float_info.max, -sys.float_info.max, sys.float_info.min, 5e-324, -5e-324,
            math.inf, -math.inf, math.nan, -math.nan, float.fromhex("0x1.fffffffffffffp+1023")]
